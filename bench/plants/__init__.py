@@ -1,0 +1,1 @@
+"""Plants: MJCF models plus their coordinate maps (they know nothing of controllers)."""

@@ -1,0 +1,89 @@
+"""A plant: a MuJoCo model plus the map to the controller's coordinates.
+
+Plants know nothing of controllers. The harness reads the true state through :meth:`Plant.read`
+(controller coordinates, report order), writes the controller output through
+:meth:`Plant.write`, and converts recorded engine trajectories to the report's error
+coordinates with :meth:`Plant.report_coords` after the run (vectorised, off the hot path).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+MJCF_DIR = Path(__file__).resolve().parents[2] / "mjcf"
+
+
+def load_model(scene: Path, physics_dt: float) -> mujoco.MjModel:
+    """Compile ``scene`` and set the physics step.
+
+    Friction-loss time constants authored as ``2 * timestep`` (NOTES, MuJoCo section) are
+    rescaled to ``2 * physics_dt`` so that the friction stays as stiff as the step allows.
+    """
+    m = mujoco.MjModel.from_xml_path(str(scene))
+    authored = m.opt.timestep
+    m.opt.timestep = physics_dt
+    fric_dof = m.dof_frictionloss > 0
+    m.dof_solref[fric_dof, 0] = m.dof_solref[fric_dof, 0] * physics_dt / authored
+    fric_ten = m.tendon_frictionloss > 0
+    m.tendon_solref_fri[fric_ten, 0] = m.tendon_solref_fri[fric_ten, 0] * physics_dt / authored
+    return m
+
+
+class Plant(ABC):
+    """Base class of the plants.
+
+    Attributes:
+        robot: robot name, e.g. ``"rt_robot"``.
+        variant: variant name, e.g. ``"motor"``.
+        scene: the scene file loaded.
+        model: the compiled MuJoCo model.
+        coords: controller coordinate names (report order).
+        report_names: names of the report's error coordinates (e.g. ``("r", "phi")``).
+        report_units: their SI units.
+    """
+
+    robot: str = ""
+    variant: str = ""
+    coords: tuple[str, ...] = ()
+    report_names: tuple[str, ...] = ()
+    report_units: tuple[str, ...] = ()
+
+    def __init__(self, scene: Path, physics_dt: float) -> None:
+        self.scene = scene
+        self.model = load_model(scene, physics_dt)
+
+    @property
+    def n(self) -> int:
+        """Number of controller coordinates."""
+        return len(self.coords)
+
+    @abstractmethod
+    def reset(self, d: mujoco.MjData, q0: Array, qd0: Array) -> None:
+        """Put the plant at rest state ``(q0, qd0)`` given in controller coordinates."""
+
+    @abstractmethod
+    def read(self, d: mujoco.MjData) -> tuple[Array, Array, Array]:
+        """True ``(q, q̇, q̈)`` in controller coordinates (q̈ of the last physics step)."""
+
+    @abstractmethod
+    def write(self, d: mujoco.MjData, u: Array) -> None:
+        """Apply the controller output ``u`` (controller coordinates) as ``d.ctrl``."""
+
+    def positions(self, d: mujoco.MjData) -> Array:
+        """Positions seen by the encoders (controller coordinates); default: true q."""
+        return self.read(d)[0]
+
+    @abstractmethod
+    def report_coords(self, qpos: Array, qvel: Array) -> Array:
+        """The report's error coordinates from recorded engine states (T × nq) -> (T × k)."""
+
+    def desired_report(self, ref_q: Array) -> Array:
+        """The desired report coordinates from the desired controller coordinates (T × n)."""
+        return ref_q

@@ -1,0 +1,24 @@
+"""Adaptive controllers of WFW report 91.044 and of Tar's chapter 4, one module each.
+
+Importing this package registers every controller in :data:`CONTROLLERS`.
+"""
+
+from controllers import computed_torque, kelly, pd, slotine_li  # noqa: F401  (registration)
+from controllers.base import Controller, Gains
+from controllers.errors import AdaptiveBenchError, ControllerError
+from controllers.model import FrictionColumn, PinocchioModel, RegressorModel, ThetaDef
+from controllers.registry import CONTROLLERS, get, register
+
+__all__ = [
+    "CONTROLLERS",
+    "AdaptiveBenchError",
+    "Controller",
+    "ControllerError",
+    "FrictionColumn",
+    "Gains",
+    "PinocchioModel",
+    "RegressorModel",
+    "ThetaDef",
+    "get",
+    "register",
+]

@@ -1,0 +1,29 @@
+"""Computed torque with fixed (possibly wrong) parameters: no adaptation (baseline).
+
+.. math::
+
+    \\tau = \\hat H(q)(\\ddot q_d + K_v\\dot q_e + K_p q_e) + \\hat C(q,\\dot q)\\dot q + \\hat g(q)
+          = Y(q, \\dot q, \\dot q, \\ddot q_d + K_v\\dot q_e + K_p q_e)\\,\\hat\\theta
+
+The fixed :math:`\\hat\\theta` is ``theta0`` (set by the harness from ``ct_theta_fraction``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.base import Controller, diag
+from controllers.registry import register
+
+
+@register("computed_torque")
+class ComputedTorque(Controller):
+    """Non-adaptive computed torque (Kelly's eq. 2.2 with :math:`v = 0`, θ̂ fixed)."""
+
+    adaptive = False
+
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+        g = self.gains
+        a = ref_qdd + diag(g.kv, self.n) * (ref_qd - qd) + diag(g.kp, self.n) * (ref_q - q)
+        tau = self.model.Y(q, qd, qd, a) @ x[: self.p]
+        return tau, np.zeros_like(x)

@@ -1,0 +1,56 @@
+"""R. Kelly's adaptive computed-torque controller (report 91.044, §2.1, eqs. 2.2–2.5).
+
+.. math::
+
+    \\tau &= \\hat H(q)\\{\\ddot q_d + K_v\\dot q_e + K_p q_e\\} + \\hat C(q,\\dot q)\\dot q
+            + \\hat g(q) - \\hat C(q,\\dot q) v  &\\quad (2.2)\\\\
+    \\dot v + \\lambda v &= -(\\ddot q_e + K_v\\dot q_e + K_p q_e)  &\\quad (2.3)\\\\
+    \\tau &= \\Phi(q, \\dot q, \\ddot q_d + K_v\\dot q_e + K_p q_e, v)\\,\\hat\\theta  &\\quad (2.4)\\\\
+    \\dot{\\hat\\theta} &= -\\Gamma^{-1}\\Phi^T v  &\\quad (2.5)
+
+with :math:`q_e = q_d - q`. The filter (2.3) contains the acceleration error; it is realised
+without measured acceleration (NOTES item 8) through :math:`w = v + \\dot q_e`:
+
+.. math::
+
+    \\dot w = -\\lambda w + (\\lambda - K_v)\\dot q_e - K_p q_e, \\qquad w(0) = \\dot q_e(0),
+
+so that :math:`v = w - \\dot q_e` and :math:`v(0) = 0`. With the Christoffel :math:`C`,
+:math:`\\Phi = Y(q, \\dot q, \\dot q - v, a)` (see :mod:`controllers.model`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.base import Array, Controller, diag
+from controllers.registry import register
+
+
+@register("kelly")
+class Kelly(Controller):
+    """Kelly's adaptive computed torque with the acceleration-free filter (NOTES 8)."""
+
+    def n_extra(self) -> int:
+        return self.n  # the filter state w
+
+    def initial_state(self, q: Array, qd: Array, ref_q: Array, ref_qd: Array) -> Array:
+        # w(0) = q̇e(0) gives v(0) = 0.
+        return np.concatenate([self.theta0, ref_qd - qd])
+
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+        g = self.gains
+        kv, kp = diag(g.kv, self.n), diag(g.kp, self.n)
+        theta, w = x[: self.p], x[self.p :]
+        qe, qde = ref_q - q, ref_qd - qd
+        v = w - qde  # v = w − q̇e
+        a = ref_qdd + kv * qde + kp * qe
+        Phi = self.model.Y(q, qd, qd - v, a)  # eq. 2.4, Φ θ̂ = Ĥ a + Ĉ(q̇ − v) + ĝ (+ friction)
+        tau = Phi @ theta
+        theta_dot = -g.gamma_inv * (Phi.T @ v)  # eq. 2.5
+        w_dot = -g.lam * w + (g.lam - kv) * qde - kp * qe  # eq. 2.3 via NOTES 8
+        return tau, np.concatenate([self._adapt(theta_dot), w_dot])
+
+    def filter_v(self, x: Array, qd: Array, ref_qd: Array) -> Array:
+        """Kelly's accuracy measure :math:`v` from the state (for logging and tests)."""
+        return x[self.p :] - (ref_qd - qd)

@@ -1,0 +1,239 @@
+"""Controller-side models: regressors linear in the report's parameters θ.
+
+Every adaptive law of the seeds needs one object: the Slotine-Li regressor
+
+.. math::
+
+    Y(q, \\dot q, \\dot q_r, \\ddot q_r)\\,\\theta
+        = H(q)\\ddot q_r + C(q, \\dot q)\\dot q_r + g(q) + f(\\dot q)
+
+with :math:`C` the Christoffel matrix (:math:`\\dot H - 2C` skew-symmetric) and :math:`f` the
+friction compensation (NOTES item 12: columns :math:`+\\mathrm{sign}(\\dot q_i)`, :math:`+\\dot q_i`,
+estimates with the physical sign). Kelly's :math:`\\Phi` (eq. 2.4), Tar's :math:`\\Phi` and
+:math:`\\Xi` (eqs. 4.4.x, 4.5.9) are the same function at other arguments:
+
+.. math::
+
+    \\Phi_{\\mathrm{Kelly}}(q, \\dot q, a, v) = Y(q, \\dot q, \\dot q - v, a), \\qquad
+    \\Xi(q, \\dot q, \\ddot q) = Y(q, \\dot q, \\dot q, \\ddot q).
+
+:class:`PinocchioModel` computes :math:`Y` from Pinocchio's joint-torque regressor (standard
+inertial parameters :math:`\\pi`, 10 per body) and a declared linear map :math:`\\theta = T\\pi`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.errors import ControllerError
+
+Array = NDArray[np.float64]
+
+#: Order of Pinocchio's dynamic parameters of one body (inertia about the body frame origin).
+PIN_PARAMS = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+@dataclass(frozen=True)
+class ThetaDef:
+    """One report parameter as a linear combination of standard inertial parameters.
+
+    Attributes:
+        name: report symbol, e.g. ``"theta1"``.
+        unit: SI unit, e.g. ``"kg"``.
+        terms: ``(body, parameter, coefficient)`` triples, parameter one of :data:`PIN_PARAMS`.
+    """
+
+    name: str
+    unit: str
+    terms: tuple[tuple[str, str, float], ...]
+
+
+@dataclass(frozen=True)
+class FrictionColumn:
+    """A friction parameter estimated by the controller (compensating column, NOTES 12).
+
+    Attributes:
+        name: report symbol, e.g. ``"theta4"``.
+        unit: SI unit.
+        coord: index of the controller coordinate it acts on.
+        kind: ``"coulomb"`` (column :math:`+\\mathrm{sign}(\\dot q_i)`) or ``"viscous"``
+            (column :math:`+\\dot q_i`).
+    """
+
+    name: str
+    unit: str
+    coord: int
+    kind: str
+
+
+class RegressorModel(ABC):
+    """A model linear in its parameters, in controller coordinates (report order)."""
+
+    coords: tuple[str, ...]
+    theta_names: tuple[str, ...]
+    theta_units: tuple[str, ...]
+    friction: tuple[FrictionColumn, ...]
+
+    @property
+    def n(self) -> int:
+        """Number of degrees of freedom."""
+        return len(self.coords)
+
+    @property
+    def p(self) -> int:
+        """Number of parameters (inertial + friction)."""
+        return len(self.theta_names)
+
+    @abstractmethod
+    def Y(self, q: Array, qd: Array, qdr: Array, qddr: Array) -> Array:
+        """Slotine-Li regressor :math:`Y(q, \\dot q, \\dot q_r, \\ddot q_r)` (n × p)."""
+
+    @abstractmethod
+    def H(self, q: Array, theta: Array) -> Array:
+        """Inertia matrix :math:`H(q, \\theta)` (n × n) [kg, kg m, kg m²]."""
+
+    def h(self, q: Array, qd: Array, theta: Array) -> Array:
+        """Velocity, gravity and friction terms :math:`C(q,\\dot q)\\dot q + g + f`."""
+        return self.Y(q, qd, qd, np.zeros(self.n)) @ theta
+
+    def friction_columns(self, qd: Array) -> Array:
+        """The friction columns (n × n_friction) at velocity ``qd``."""
+        F = np.zeros((self.n, len(self.friction)))
+        for j, c in enumerate(self.friction):
+            F[c.coord, j] = np.sign(qd[c.coord]) if c.kind == "coulomb" else qd[c.coord]
+        return F
+
+
+class PinocchioModel(RegressorModel):
+    """Regressor model computed by Pinocchio from an MJCF file.
+
+    Args:
+        mjcf: path of the MJCF file of the controller's model.
+        coords: controller coordinate names, report order.
+        joints: the Pinocchio joint name of each controller coordinate (sets the permutation
+            between the report order and Pinocchio's order).
+        theta: the declared map :math:`\\theta = T\\pi` of the inertial parameters.
+        friction: friction columns appended after the inertial parameters.
+        scale: optional per-coordinate scale :math:`s` with :math:`q = s\\,q_{\\mathrm{pin}}`
+            (e.g. wheel radius [m/rad] for linear units); forces scale as :math:`1/s`.
+        gravity: gravity vector for the model [m/s²] (Pinocchio ignores MJCF's option).
+
+    Raises:
+        ControllerError: on an unknown joint, body or parameter name, or a map that is not
+            invertible.
+    """
+
+    def __init__(
+        self,
+        mjcf: str | Path,
+        coords: Sequence[str],
+        joints: Sequence[str],
+        theta: Sequence[ThetaDef],
+        friction: Sequence[FrictionColumn] = (),
+        scale: Sequence[float] | None = None,
+        gravity: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        import pinocchio as pin
+
+        self._pin = pin
+        self.mjcf = Path(mjcf)
+        self.pmodel = pin.buildModelFromMJCF(str(self.mjcf))
+        self.pmodel.gravity.linear = np.asarray(gravity, dtype=float)
+        self.pdata = self.pmodel.createData()
+        self._has_gravity = bool(np.any(np.asarray(gravity) != 0.0))
+        self.coords = tuple(coords)
+        self.friction = tuple(friction)
+        self.theta_defs = tuple(theta)
+        self.theta_names = tuple(t.name for t in theta) + tuple(f.name for f in friction)
+        self.theta_units = tuple(t.unit for t in theta) + tuple(f.unit for f in friction)
+        if self.pmodel.nv != len(self.coords):
+            raise ControllerError(
+                f"{self.mjcf.name}: Pinocchio found {self.pmodel.nv} DOF, expected "
+                f"{len(self.coords)} (name every body: Pinocchio drops unnamed ones)"
+            )
+        names = list(self.pmodel.names)
+        try:
+            pin_idx = [self.pmodel.joints[names.index(j)].idx_v for j in joints]
+        except ValueError as exc:
+            raise ControllerError(f"unknown joint in {list(joints)}; have {names[1:]}") from exc
+        self._pin_of_rep = np.array(pin_idx)  # report coord i lives at pin index pin_idx[i]
+        self._s = np.ones(self.n) if scale is None else np.asarray(scale, dtype=float)
+        self._T, self._cols, self._coef = self._build_map()
+
+    # --- the declared parameter map -------------------------------------------------------
+    def _build_map(self) -> tuple[Array, Array, Array]:
+        nb = self.pmodel.njoints - 1
+        frames = {f.name: f.parentJoint for f in self.pmodel.frames}
+        T = np.zeros((len(self.theta_defs), 10 * nb))
+        cols, coef = [], []
+        for i, td in enumerate(self.theta_defs):
+            for k, (body, par, c) in enumerate(td.terms):
+                if body not in frames or frames[body] == 0:
+                    raise ControllerError(f"{td.name}: unknown moving body '{body}'")
+                if par not in PIN_PARAMS:
+                    raise ControllerError(f"{td.name}: unknown parameter '{par}'")
+                col = 10 * (frames[body] - 1) + PIN_PARAMS.index(par)
+                T[i, col] += c
+                if k == 0:
+                    cols.append(col)
+                    coef.append(1.0 / c)
+        return T, np.array(cols), np.array(coef)
+
+    def standard_parameters(self) -> Array:
+        """Pinocchio's standard inertial parameters :math:`\\pi` read from the MJCF."""
+        return np.concatenate(
+            [self.pmodel.inertias[j].toDynamicParameters() for j in range(1, self.pmodel.njoints)]
+        )
+
+    def theta_from_mjcf(self) -> Array:
+        """The inertial θ implied by the MJCF: :math:`\\theta = T\\pi`."""
+        return self._T @ self.standard_parameters()
+
+    def standard_regressor(self, q: Array, v: Array, a: Array) -> Array:
+        """Pinocchio's joint torque regressor in report coordinates (n × 10 nb)."""
+        p = self._pin_of_rep
+        qp, vp, ap = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+        s = self._s
+        qp[p], vp[p], ap[p] = q / s, v / s, a / s
+        Yp = self._pin.computeJointTorqueRegressor(self.pmodel, self.pdata, qp, vp, ap)
+        return Yp[p] / s[:, None]
+
+    # --- RegressorModel -------------------------------------------------------------------
+    def _Y_inertial(self, q: Array, v: Array, a: Array) -> Array:
+        return self.standard_regressor(q, v, a)[:, self._cols] * self._coef
+
+    def Y(self, q: Array, qd: Array, qdr: Array, qddr: Array) -> Array:
+        """Slotine-Li regressor via the polarisation identity of NOTES (Pinocchio section).
+
+        .. math::
+
+            Y_{SL} = Y(q, 0, \\ddot q_r) + \\tfrac12[Y(q, \\dot q + \\dot q_r, 0)
+                - Y(q, \\dot q, 0) - Y(q, \\dot q_r, 0) + Y(q, 0, 0)]
+
+        equals :math:`H\\ddot q_r + C(q,\\dot q)\\dot q_r + g` with the Christoffel C (valid for
+        chains of 1-DOF joints).
+        """
+        z = np.zeros(self.n)
+        Yi = self._Y_inertial(q, z, qddr) + 0.5 * (
+            self._Y_inertial(q, qd + qdr, z) - self._Y_inertial(q, qd, z) - self._Y_inertial(q, qdr, z)
+        )
+        if self._has_gravity:
+            Yi += 0.5 * self._Y_inertial(q, z, z)
+        if not self.friction:
+            return Yi
+        return np.hstack([Yi, self.friction_columns(qd)])
+
+    def H(self, q: Array, theta: Array) -> Array:
+        """Inertia from θ: column j is :math:`Y(q, 0, 0, e_j)\\theta` minus gravity."""
+        z = np.zeros(self.n)
+        th = theta[: len(self.theta_defs)]
+        g = self._Y_inertial(q, z, z) @ th if self._has_gravity else 0.0
+        return np.column_stack(
+            [self._Y_inertial(q, z, e) @ th - g for e in np.eye(self.n)]
+        )
