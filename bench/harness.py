@@ -57,6 +57,7 @@ class Episode:
     coords: tuple[str, ...]
     units: tuple[str, ...]
     theta_names: tuple[str, ...]
+    theta_units: tuple[str, ...]
     theta_true: Array
     t: Array
     q: Array
@@ -225,6 +226,7 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
         coords=plant.report_names,
         units=plant.report_units,
         theta_names=ctrl.model.theta_names,
+        theta_units=ctrl.model.theta_units,
         theta_true=robot.theta_true(cfg),
         t=t,
         q=Q[sl],

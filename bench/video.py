@@ -328,7 +328,8 @@ class _Overlay:
         t_text = f"t = {time_s:.2f} s"
         t_width = draw.textlength(t_text, font=self.font)
         box(w - 2 * p - t_width, 2 * p, t_text, white)
-        x, y = 2 * p, h - 2 * p - self.size
+        x: float = 2 * p
+        y: float = h - 2 * p - self.size
         for text, rgba in legend:
             fill = (round(255 * rgba[0]), round(255 * rgba[1]), round(255 * rgba[2]))
             x = box(x, y, "\u2014 " + text, fill)

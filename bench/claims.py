@@ -1,0 +1,245 @@
+"""The claims of the seeds (``bench/data/claims.toml``) evaluated on a benchmark's metrics.
+
+A claim is data: id, source, the seed's wording, and checks. Each check names a measured
+*quantity* — a function registered here with :func:`quantity` — and a rule (``<``, ``>``,
+``between``). Verdicts: every check holds → ``reproduced``; some → ``partly``; none →
+``not reproduced``; a quantity that cannot be measured → ``not evaluated``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CLAIMS_FILE = Path(__file__).parent / "data" / "claims.toml"
+Index = dict[str, dict[str, Any]]
+QUANTITIES: dict[str, Callable[[Index, dict[str, Any]], float]] = {}
+
+
+class Missing(Exception):  # noqa: N818
+    """A quantity cannot be measured (run absent or diverged)."""
+
+
+def quantity(name: str) -> Callable:
+    """Decorator registering a measured quantity ``f(index, studies) -> float``."""
+
+    def deco(fn: Callable[[Index, dict[str, Any]], float]) -> Callable:
+        QUANTITIES[name] = fn
+        return fn
+
+    return deco
+
+
+def load_claims(path: Path = CLAIMS_FILE) -> list[dict[str, Any]]:
+    """The claims table (list of claims with their checks)."""
+    with path.open("rb") as fh:
+        return tomllib.load(fh)["claim"]
+
+
+def check(value: float, op: str, lo: float, hi: float | None = None) -> bool:
+    """Apply a rule to a value."""
+    if op == "<":
+        return value < lo
+    if op == ">":
+        return value > lo
+    if op == "between":
+        return lo <= value <= (hi if hi is not None else math.inf)
+    raise ValueError(f"unknown rule '{op}'")
+
+
+def verdict(results: list[bool | None]) -> str:
+    """Combine check results (None = not measured) into a verdict."""
+    if not results or any(r is None for r in results):
+        return "not evaluated"
+    if all(results):
+        return "reproduced"
+    if any(results):
+        return "partly"
+    return "not reproduced"
+
+
+def evaluate_claims(
+    rows: list[dict[str, Any]], studies: dict[str, Any] | None = None,
+    claims: list[dict[str, Any]] | None = None,
+) -> list[dict[str, Any]]:
+    """Evaluate every claim; return claims with measured values, check results and verdicts."""
+    index = {r["run_id"]: r for r in rows if "run_id" in r}
+    studies = studies or {}
+    out = []
+    for cl in claims if claims is not None else load_claims():
+        checks = []
+        for ch in cl["checks"]:
+            try:
+                fn = QUANTITIES[ch["quantity"]]
+                v = float(fn(index, studies))
+                ok: bool | None = check(v, ch["op"], ch["lo"], ch.get("hi"))
+                if not math.isfinite(v):
+                    ok, v = None, float("nan")
+            except Missing as exc:
+                v, ok = float("nan"), None
+                ch = {**ch, "missing": str(exc)}
+            checks.append({**ch, "value": v, "holds": ok})
+        out.append({**cl, "checks": checks, "verdict": verdict([c["holds"] for c in checks])})
+    return out
+
+
+def format_claims(claims: list[dict[str, Any]]) -> str:
+    """The claim lines printed by ``make bench``."""
+    lines = ["claims:"]
+    for cl in claims:
+        lines.append(f"  {cl['id']:4s} [{cl['verdict']}] {cl['source']}: {cl['wording']}")
+        for c in cl["checks"]:
+            mark = {True: "yes", False: "NO", None: "n/a"}[c["holds"]]
+            rule = (f"in [{c['lo']:g}, {c['hi']:g}]" if c["op"] == "between"
+                    else f"{c['op']} {c['lo']:g}")
+            lines.append(f"         {mark:3s} {c['text']}: {c['value']:.4g} ({rule})")
+    return "\n".join(lines)
+
+
+# --- helpers on metric rows ---------------------------------------------------------------
+def row(index: Index, run_id: str) -> dict[str, Any]:
+    """The metrics of a run, or :class:`Missing` if absent or diverged."""
+    r = index.get(run_id)
+    if r is None:
+        raise Missing(f"run {run_id} not in results")
+    if r["diverged"]:
+        raise Missing(f"run {run_id} diverged at {r['diverged_at']:.3f} s")
+    return r
+
+
+def vec(r: dict[str, Any], key: str) -> np.ndarray:
+    """A metric list as an array (None -> nan)."""
+    return np.array([np.nan if x is None else x for x in r[key]], dtype=float)
+
+
+def total(r: dict[str, Any], key: str) -> float:
+    """Root-sum-square over coordinates of a per-coordinate RMS metric."""
+    return float(np.sqrt(np.sum(vec(r, key) ** 2)))
+
+
+def rel_theta_err(r: dict[str, Any], key: str = "theta_hat_final") -> float:
+    """max_i |θ̂_i − θ_i| / |θ_i|."""
+    th, tt = vec(r, key), vec(r, "theta_true")
+    return float(np.max(np.abs(th - tt) / np.abs(tt)))
+
+
+def rel_fluct(r: dict[str, Any]) -> float:
+    """Sum over parameters of std(θ̂_i over the last second) / |θ_i|."""
+    return float(np.sum(vec(r, "theta_fluct") / np.abs(vec(r, "theta_true"))))
+
+
+def monotone(xs: list[float], decreasing: bool = True) -> float:
+    """1.0 if the sequence is strictly monotone in the given sense, else 0.0."""
+    d = np.diff(xs)
+    return float(np.all(d < 0) if decreasing else np.all(d > 0))
+
+
+# --- chapter 3 ------------------------------------------------------------------------------
+def _ratio(index: Index, sc: str, key: str, i: int | None) -> float:
+    k, s = row(index, f"{sc}__kelly"), row(index, f"{sc}__slotine_li")
+    if i is None:
+        return total(k, key) / total(s, key)
+    return vec(k, key)[i] / vec(s, key)[i]
+
+
+@quantity("C1_rms_ratio_r")
+def _c1a(ix: Index, st: dict) -> float:
+    return _ratio(ix, "rt-equivalent", "rms_error", 0)
+
+
+@quantity("C1_rms_ratio_phi")
+def _c1b(ix: Index, st: dict) -> float:
+    return _ratio(ix, "rt-equivalent", "rms_error", 1)
+
+
+@quantity("C1_early_ratio_phi")
+def _c1c(ix: Index, st: dict) -> float:
+    return _ratio(ix, "rt-equivalent", "rms_error_first_0p5s", 1)
+
+
+@quantity("C1_late_ratio_phi")
+def _c1d(ix: Index, st: dict) -> float:
+    return _ratio(ix, "rt-equivalent", "rms_error_after_0p5s", 1)
+
+
+@quantity("C1_theta_relerr_kelly")
+def _c1e(ix: Index, st: dict) -> float:
+    return rel_theta_err(row(ix, "rt-equivalent__kelly"))
+
+
+@quantity("C1_theta_relerr_sl")
+def _c1f(ix: Index, st: dict) -> float:
+    return rel_theta_err(row(ix, "rt-equivalent__slotine_li"))
+
+
+@quantity("C2_rms_ratio")
+def _c2a(ix: Index, st: dict) -> float:
+    return _ratio(ix, "rt-motor", "rms_error_after_1s", None)
+
+
+@quantity("C2_fluct_ratio")
+def _c2b(ix: Index, st: dict) -> float:
+    return rel_fluct(row(ix, "rt-motor__kelly")) / rel_fluct(row(ix, "rt-motor__slotine_li"))
+
+
+@quantity("C2_theta_over_true")
+def _c2c(ix: Index, st: dict) -> float:
+    r = row(ix, "rt-motor__kelly")
+    return float(np.min(vec(r, "theta_hat_final") / vec(r, "theta_true")))
+
+
+def _sweep_rows(ix: Index, name: str, key: str, values: list, c: str) -> list[dict[str, Any]]:
+    from bench.suite import sweep_run_id
+
+    return [row(ix, sweep_run_id(name, key, v, c)) for v in values]
+
+
+@quantity("C2_start_effect")
+def _c2d(ix: Index, st: dict) -> float:
+    a, b = _sweep_rows(ix, "B2-theta0", "theta0_fraction", [0.0, 1.0], "kelly")
+    return abs(total(a, "rms_error") - total(b, "rms_error")) / total(b, "rms_error")
+
+
+def _fric_change(ix: Index, c: str) -> float:
+    (m,) = _sweep_rows(ix, "B2-theta0", "theta0_fraction", [0.0], c)
+    f = row(ix, f"rt-motor-friction__{c}")
+    return abs(total(f, "rms_error") - total(m, "rms_error")) / total(m, "rms_error")
+
+
+@quantity("C3_change_kelly")
+def _c3a(ix: Index, st: dict) -> float:
+    return _fric_change(ix, "kelly")
+
+
+@quantity("C3_change_sl")
+def _c3b(ix: Index, st: dict) -> float:
+    return _fric_change(ix, "slotine_li")
+
+
+@quantity("C6_error_monotone")
+def _c6a(ix: Index, st: dict) -> float:
+    rs = _sweep_rows(ix, "B1-gamma", "gamma_inv", [50.0, 100.0, 200.0], "kelly")
+    return monotone([total(r, "rms_error") for r in rs])
+
+
+@quantity("C6_faster")
+def _c6b(ix: Index, st: dict) -> float:
+    rs = _sweep_rows(ix, "B1-gamma", "gamma_inv", [50.0, 100.0, 200.0], "kelly")
+    return monotone([rel_theta_err(r, "theta_at_1s") for r in rs])
+
+
+@quantity("C6_fluct_monotone")
+def _c6c(ix: Index, st: dict) -> float:
+    rs = _sweep_rows(ix, "B1-gamma", "gamma_inv", [50.0, 100.0, 200.0], "kelly")
+    return monotone([rel_fluct(r) for r in rs], decreasing=False)
+
+
+@quantity("C7_error_monotone")
+def _c7(ix: Index, st: dict) -> float:
+    rs = _sweep_rows(ix, "B1-theta0", "theta0_fraction", [0.0, 0.5, 0.75], "kelly")
+    return monotone([total(r, "rms_error") for r in rs])

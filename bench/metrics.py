@@ -1,0 +1,125 @@
+"""Metrics of one episode, as a small dataclass that serialises to JSON and CSV.
+
+Definitions (report order of coordinates, SI units, error e = desired − actual):
+
+- ``rms_error``, ``max_error``: over the whole run; ``rms_error_after_1s``: over t ≥ 1 s;
+- ``theta_hat_final``: estimates at the end (physical sign); ``theta_fluct``: their standard
+  deviation over the last second;
+- ``rms_effort``: RMS of each controller output;
+- ``J_e``: :math:`\\sum_{t_i \\ge 2\\,s} e_i^T W e_i` with W = I (appendix G), in the report's
+  error coordinates;
+- ``chatter``: share of the power of the control increment Δu above ``chatter_cutoff`` Hz,
+  per axis (see :func:`chattering_index`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from bench.harness import Episode
+
+#: default cut-off of the chattering index [Hz]
+CHATTER_CUTOFF = 20.0
+
+
+def _clean(a: np.ndarray) -> list[float | None]:
+    return [float(x) if math.isfinite(x) else None for x in np.atleast_1d(a)]
+
+
+def chattering_index(u: np.ndarray, ts: float, cutoff: float = CHATTER_CUTOFF) -> np.ndarray:
+    """Share of the control signal's power above ``cutoff`` [Hz], per axis, in [0, 1].
+
+    .. math::
+
+        c = \\frac{\\sum_{f_k > f_c} |U(f_k)|^2}{\\sum_{f_k > 0} |U(f_k)|^2}
+
+    with :math:`U` the DFT of the mean-free signal sampled at :math:`T_s`. A smooth input
+    tracking a 1 Hz path has c ≈ 0; a chattering input (limit cycle near the Nyquist rate) has c
+    close to 1.
+    """
+    u = np.asarray(u, dtype=float)
+    if u.shape[0] < 4:
+        return np.zeros(u.shape[1])
+    x = u - u.mean(0)
+    P = np.abs(np.fft.rfft(x, axis=0)) ** 2
+    f = np.fft.rfftfreq(u.shape[0], ts)
+    tot = P[f > 0].sum(0)
+    hi = P[f > cutoff].sum(0)
+    return np.where(tot > 0, hi / np.where(tot > 0, tot, 1.0), 0.0)
+
+
+@dataclass
+class Metrics:
+    """Metrics of one run (see the module docstring for the definitions)."""
+
+    scenario: str
+    controller: str
+    label: str
+    coords: list[str]
+    units: list[str]
+    rms_error: list[float | None]
+    max_error: list[float | None]
+    rms_error_after_1s: list[float | None]
+    rms_error_first_0p5s: list[float | None]
+    rms_error_after_0p5s: list[float | None]
+    theta_names: list[str]
+    theta_true: list[float | None]
+    theta_hat_final: list[float | None]
+    theta_fluct: list[float | None]
+    theta_at_1s: list[float | None]
+    rms_effort: list[float | None]
+    J_e: float | None
+    chatter: list[float | None]
+    diverged: bool
+    diverged_at: float | None
+    diverged_reason: str | None
+    wall_time_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dictionary (JSON-ready)."""
+        return asdict(self)
+
+
+def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
+    """Compute :class:`Metrics` of an episode."""
+    t, e = ep.t, ep.error
+    ts = ep.config["control_period"]
+    finite = np.isfinite(e).all(1)
+    t, e, u, th = t[finite], e[finite], ep.u[finite], ep.theta[finite]
+
+    def rms(a: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.mean(a**2, 0)) if len(a) else np.full(a.shape[1], np.nan)
+
+    after1 = t >= 1.0
+    last = t >= (t[-1] - 1.0) if len(t) else t
+    je = float(np.sum(e[t >= 2.0] ** 2)) if len(t) and t[-1] >= 2.0 else None
+    dv = ep.diverged
+    return Metrics(
+        scenario=scenario,
+        controller=ep.controller,
+        label=label or ep.controller,
+        coords=list(ep.coords),
+        units=list(ep.units),
+        rms_error=_clean(rms(e)),
+        max_error=_clean(np.max(np.abs(e), 0) if len(e) else np.full(e.shape[1], np.nan)),
+        rms_error_after_1s=_clean(rms(e[after1])),
+        rms_error_first_0p5s=_clean(rms(e[t < 0.5])),
+        rms_error_after_0p5s=_clean(rms(e[t >= 0.5])),
+        theta_names=list(ep.theta_names),
+        theta_true=_clean(ep.theta_true),
+        theta_hat_final=_clean(th[-1] if len(th) else np.full(th.shape[1], np.nan)),
+        theta_fluct=_clean(np.std(th[last], 0) if len(th) else np.full(th.shape[1], np.nan)),
+        theta_at_1s=_clean(th[np.searchsorted(t, 1.0)] if len(t) and t[-1] >= 1.0
+                           else np.full(th.shape[1], np.nan)),
+        rms_effort=_clean(rms(u)),
+        J_e=je,
+        chatter=_clean(chattering_index(u, ts)),
+        diverged=dv is not None,
+        diverged_at=None if dv is None else dv["time"],
+        diverged_reason=None if dv is None else dv["reason"],
+        wall_time_s=ep.wall_time_s,
+    )

@@ -1,0 +1,138 @@
+"""The reproduction report: ``results/report.md`` and a self-contained ``report.html``."""
+
+from __future__ import annotations
+
+import base64
+import html
+import re
+from pathlib import Path
+from typing import Any
+
+from bench.report_text import _fmt
+from bench.results import atomic_write_text
+
+CHAPTERS = {
+    "3": "Chapter 3 — RT robot (WFW 91.044 §3, App. A–B)",
+    "4": "Chapter 4 — XY-table simulations (WFW 91.044 §4, App. C–E)",
+    "5": "Chapter 5 — XY-table experiments, 8 ms, Kalman observer (WFW 91.044 §5, App. F–H)",
+}
+SETTINGS = ("variant", "trajectory", "control_period", "physics_dt", "lambda", "kv", "kp", "kd",
+            "Lambda", "omega0", "beta", "gamma_inv", "theta0_fraction", "observer",
+            "input_delay", "encoder_counts")
+
+
+def _chapter(name: str) -> str:
+    from bench.suite import chapter_of
+
+    return chapter_of(name)
+
+
+def _row_md(r: dict[str, Any]) -> str:
+    c = r["coords"]
+    rms = ", ".join(f"{n}={_fmt(v)}" for n, v in zip(c, r["rms_error"], strict=False))
+    mx = ", ".join(f"{n}={_fmt(v)}" for n, v in zip(c, r["max_error"], strict=False))
+    th = ", ".join(_fmt(v, ".4g") for v in r["theta_hat_final"])
+    fl = ", ".join(_fmt(v, ".2g") for v in r["theta_fluct"])
+    ef = ", ".join(_fmt(v, ".3g") for v in r["rms_effort"])
+    st = f"diverged at {r['diverged_at']:.3f} s: {r['diverged_reason']}" if r["diverged"] else "ok"
+    return f"| {r['controller']} | {rms} | {mx} | {th} | {fl} | {ef} | {st} |"
+
+
+def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
+                   figs: list[dict[str, Any]], studies: dict[str, Any]) -> str:
+    """The report as Markdown (figures referenced relative to the results folder)."""
+    from bench.scenarios import SCENARIOS
+
+    out = ["# Reproduction report", "",
+           "WFW report 91.044 (Kelly vs Slotine-Li) and Tar, chapter 4, reproduced on MuJoCo. "
+           "Errors are desired − actual in SI units; estimates carry the physical sign.", "",
+           "## Claims", "", "| id | source | claim | verdict | measured |", "|---|---|---|---|---|"]
+    for cl in claims:
+        meas = "<br>".join(
+            f"{c['text']}: **{c['value']:.4g}** ({'holds' if c['holds'] else 'fails' if c['holds'] is False else 'n/a'})"
+            for c in cl["checks"])
+        out.append(f"| {cl['id']} | {cl['source']} | {cl['wording']} | **{cl['verdict']}** | {meas} |")
+    by_sc: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        if r.get("group") == r["scenario"]:
+            by_sc.setdefault(r["scenario"], []).append(r)
+    for ch, title in CHAPTERS.items():
+        scs = [s for s in SCENARIOS.values() if _chapter(s.name) == ch and s.name in by_sc]
+        if not scs:
+            continue
+        out += ["", f"## {title}", ""]
+        for sc in scs:
+            cfg = sc.effective()
+            sets = ", ".join(f"{k} = {cfg[k]}" for k in SETTINGS if cfg.get(k) is not None)
+            out += [f"### {sc.name} ({sc.section})", "", sc.description, "",
+                    f"Settings: {sets}", "",
+                    "| controller | RMS error | max error | θ̂ final | θ̂ fluctuation | RMS effort | status |",
+                    "|---|---|---|---|---|---|---|"]
+            out += [_row_md(r) for r in by_sc[sc.name]]
+        out += ["", "### Figures", ""]
+        for f in figs:
+            if _chapter(f.get("scenario") or "rt-") == ch:
+                out += [f"**Fig. {f['number']}** — {f['caption']}", "",
+                        f"![Fig. {f['number']}]({f['file']})", ""]
+    if studies:
+        out += ["", "## Studies", ""]
+        for name, res in studies.items():
+            out += [f"### {name}", "", "```", str(res.get("table", res))[:4000], "```", ""]
+    return "\n".join(out) + "\n"
+
+
+def markdown_to_html(md: str, folder: Path) -> str:
+    """A small Markdown → HTML conversion with images embedded as data URIs."""
+    body = []
+    in_table = False
+    in_code = False
+    for line in md.splitlines():
+        if line.startswith("```"):
+            body.append("</pre>" if in_code else "<pre>")
+            in_code = not in_code
+            continue
+        if in_code:
+            body.append(html.escape(line))
+            continue
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if all(re.fullmatch(r"-+", c) for c in cells):
+                continue
+            tag = "th" if not in_table else "td"
+            if not in_table:
+                body.append("<table>")
+                in_table = True
+            body.append("<tr>" + "".join(f"<{tag}>{_inline(c)}</{tag}>" for c in cells) + "</tr>")
+            continue
+        if in_table:
+            body.append("</table>")
+            in_table = False
+        m = re.fullmatch(r"!\[(.*)\]\((.*)\)", line)
+        if m:
+            data = base64.b64encode((folder / m.group(2)).read_bytes()).decode()
+            body.append(f'<img alt="{html.escape(m.group(1))}" src="data:image/png;base64,{data}">')
+        elif line.startswith("#"):
+            lvl = len(line) - len(line.lstrip("#"))
+            body.append(f"<h{lvl}>{_inline(line[lvl:].strip())}</h{lvl}>")
+        elif line.strip():
+            body.append(f"<p>{_inline(line)}</p>")
+    if in_table:
+        body.append("</table>")
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
+             "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
+             "padding:3px}img{max-width:700px;display:block}")
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Reproduction report"
+            f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>\n")
+
+
+def _inline(s: str) -> str:
+    s = html.escape(s).replace("&lt;br&gt;", "<br>")
+    return re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", s)
+
+
+def write_report(folder: Path, rows: list[dict[str, Any]], claims: list[dict[str, Any]],
+                 figs: list[dict[str, Any]], studies: dict[str, Any]) -> None:
+    """Write ``report.md`` and ``report.html`` atomically."""
+    md = build_markdown(rows, claims, figs, studies)
+    atomic_write_text(folder / "report.md", md)
+    atomic_write_text(folder / "report.html", markdown_to_html(md, folder))
