@@ -133,6 +133,19 @@ class _Sensing:
             self.obs = FilteredDifference(ts, cfg["diff_cutoff"])
 
 
+_HUGE = 1e100
+
+
+def _reason(d: mujoco.MjData, x: Array, tau: Array, bad_qacc: int, bound: float) -> str:
+    if not (np.isfinite(d.qpos).all() and np.isfinite(x).all() and np.isfinite(tau).all()):
+        return "non-finite state, estimate or input"
+    if d.warning[bad_qacc].number > 0:
+        return "MuJoCo reported an unstable acceleration (mjWARN_BADQACC)"
+    if abs(d.qpos.sum() + x.sum() + tau.sum()) >= _HUGE:
+        return "state, estimate or input beyond 1e100"
+    return f"tracking error beyond {bound:g} (controller units)"
+
+
 def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
     """Run one closed-loop episode.
 
@@ -205,14 +218,10 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
             U[k] = u_prev
             plant.write(d, u_prev)
             mujoco.mj_step(m, d, nstep)
-            reason = None
-            if not (np.isfinite(d.qpos).all() and np.isfinite(x).all() and np.isfinite(tau).all()):
-                reason = "non-finite state, estimate or input"
-            elif d.warning[bad_qacc].number > 0:
-                reason = "MuJoCo reported an unstable acceleration (mjWARN_BADQACC)"
-            elif np.max(np.abs(Rq[k] - q)) > bound:
-                reason = f"tracking error beyond {bound:g} (controller units)"
-            if reason is not None:
+            # one cheap test per sample; the reason is worked out only when it fails
+            if not (abs(d.qpos.sum() + x.sum() + tau.sum()) < _HUGE
+                    and d.warning[bad_qacc].number == 0 and abs(Rq[k] - q).max() <= bound):
+                reason = _reason(d, x, tau, bad_qacc, bound)
                 diverged = {"time": float(t_all[k]), "reason": reason}
                 k_end = k + 1
                 break

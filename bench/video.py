@@ -574,12 +574,14 @@ def _render(
                 _set_state(mujoco, model, data, ep, i)
                 renderer.update_scene(data, camera=cam_id)
                 scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
-                if desired is not None:
-                    _add_polyline(mujoco, scene, desired, desired_rgba, lw)
+                # The trace first: it wins depth ties where it lies on the desired path, which
+                # is drawn wider and so shows as a green rim around a well-tracking trace.
                 if site_id is not None and ep.trace is not None and ep.trace_idx is not None:
                     n = int(np.searchsorted(ep.trace_idx, i, side="right"))
                     trace = np.vstack([ep.trace[:n], data.site_xpos[site_id][None, :]])
                     _add_polyline(mujoco, scene, trace, trace_rgba, lw)
+                if desired is not None:
+                    _add_polyline(mujoco, scene, desired, desired_rgba, 2.0 * lw)
                 img = renderer.render()
                 frame[:, e * width : (e + 1) * width] = overlay.apply(
                     img, ep.label, float(ep.times[i]), legend

@@ -86,6 +86,9 @@ class Controller(ABC):
         self.adapt = adapt and self.adaptive
         self.n = model.n
         self.p = model.p
+        # per-axis gain diagonals, fixed for the run (evaluated once, off the hot path)
+        self.kv, self.kp = diag(gains.kv, self.n), diag(gains.kp, self.n)
+        self.kd, self.Lam = diag(gains.kd, self.n), diag(gains.Lam, self.n)
 
     # --- state -----------------------------------------------------------------------------
     def n_extra(self) -> int:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Controller, diag
+from controllers.base import Controller
 from controllers.registry import register
 
 
@@ -23,7 +23,6 @@ class ComputedTorque(Controller):
     adaptive = False
 
     def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
-        g = self.gains
-        a = ref_qdd + diag(g.kv, self.n) * (ref_qd - qd) + diag(g.kp, self.n) * (ref_q - q)
+        a = ref_qdd + self.kv * (ref_qd - qd) + self.kp * (ref_q - q)
         tau = self.model.Y(q, qd, qd, a) @ x[: self.p]
         return tau, np.zeros_like(x)

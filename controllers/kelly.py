@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Array, Controller, diag
+from controllers.base import Array, Controller
 from controllers.registry import register
 
 
@@ -39,8 +39,7 @@ class Kelly(Controller):
         return np.concatenate([self.theta0, ref_qd - qd])
 
     def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
-        g = self.gains
-        kv, kp = diag(g.kv, self.n), diag(g.kp, self.n)
+        g, kv, kp = self.gains, self.kv, self.kp
         theta, w = x[: self.p], x[self.p :]
         qe, qde = ref_q - q, ref_qd - qd
         v = w - qde  # v = w − q̇e

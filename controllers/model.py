@@ -164,7 +164,14 @@ class PinocchioModel(RegressorModel):
             raise ControllerError(f"unknown joint in {list(joints)}; have {names[1:]}") from exc
         self._pin_of_rep = np.array(pin_idx)  # report coord i lives at pin index pin_idx[i]
         self._s = np.ones(self.n) if scale is None else np.asarray(scale, dtype=float)
+        self._z = np.zeros(self.n)
         self._T, self._cols, self._coef = self._build_map()
+        # precomputed index maps of the hot path: pin index j holds report coordinate
+        # _rep_at_pin[j]; rows of the report regressor are pin rows _pin_of_rep
+        self._rep_at_pin = np.argsort(self._pin_of_rep)
+        self._inv_s_pin = 1.0 / self._s[self._rep_at_pin]
+        self._ix = np.ix_(self._pin_of_rep, self._cols)
+        self._coef_s = self._coef[None, :] / self._s[:, None]
 
     # --- the declared parameter map -------------------------------------------------------
     def _build_map(self) -> tuple[Array, Array, Array]:
@@ -197,34 +204,42 @@ class PinocchioModel(RegressorModel):
 
     def standard_regressor(self, q: Array, v: Array, a: Array) -> Array:
         """Pinocchio's joint torque regressor in report coordinates (n × 10 nb)."""
-        p = self._pin_of_rep
-        qp, vp, ap = np.empty(self.n), np.empty(self.n), np.empty(self.n)
-        s = self._s
-        qp[p], vp[p], ap[p] = q / s, v / s, a / s
-        Yp = self._pin.computeJointTorqueRegressor(self.pmodel, self.pdata, qp, vp, ap)
-        return Yp[p] / s[:, None]
+        pp, s = self._rep_at_pin, self._s
+        Yp = self._pin.computeJointTorqueRegressor(
+            self.pmodel, self.pdata, q[pp] / s[pp], v[pp] / s[pp], a[pp] / s[pp]
+        )
+        return Yp[self._pin_of_rep] / s[:, None]
 
     # --- RegressorModel -------------------------------------------------------------------
     def _Y_inertial(self, q: Array, v: Array, a: Array) -> Array:
-        return self.standard_regressor(q, v, a)[:, self._cols] * self._coef
+        """Regressor of the report's inertial θ (hot path: one Pinocchio call, one take)."""
+        pp = self._rep_at_pin
+        Yp = self._pin.computeJointTorqueRegressor(
+            self.pmodel, self.pdata, q[pp] * self._inv_s_pin, v[pp] * self._inv_s_pin,
+            a[pp] * self._inv_s_pin,
+        )
+        return Yp[self._ix] * self._coef_s
 
     def Y(self, q: Array, qd: Array, qdr: Array, qddr: Array) -> Array:
-        """Slotine-Li regressor via the polarisation identity of NOTES (Pinocchio section).
+        """Slotine-Li regressor from two joint-torque regressor calls.
+
+        With :math:`Y(q, v, a) = H a + c(v) + g`, :math:`c(v) = C(q, v)v`, and the Christoffel
+        :math:`C(q, x)y = B(x, y)` symmetric bilinear in :math:`(x, y)` (Christoffel symbols are
+        symmetric in their lower indices), polarisation gives
 
         .. math::
 
-            Y_{SL} = Y(q, 0, \\ddot q_r) + \\tfrac12[Y(q, \\dot q + \\dot q_r, 0)
-                - Y(q, \\dot q, 0) - Y(q, \\dot q_r, 0) + Y(q, 0, 0)]
+            Y_{SL} = H\\ddot q_r + C(q,\\dot q)\\dot q_r + g
+                = \\tfrac14\\left[Y(q, \\dot q + \\dot q_r, 4\\ddot q_r)
+                - Y(q, \\dot q - \\dot q_r, 0)\\right] + g,
 
-        equals :math:`H\\ddot q_r + C(q,\\dot q)\\dot q_r + g` with the Christoffel C (valid for
-        chains of 1-DOF joints).
+        the two-call form of NOTES' identity (valid for chains of 1-DOF joints).
         """
-        z = np.zeros(self.n)
-        Yi = self._Y_inertial(q, z, qddr) + 0.5 * (
-            self._Y_inertial(q, qd + qdr, z) - self._Y_inertial(q, qd, z) - self._Y_inertial(q, qdr, z)
+        Yi = 0.25 * (
+            self._Y_inertial(q, qd + qdr, 4.0 * qddr) - self._Y_inertial(q, qd - qdr, self._z)
         )
         if self._has_gravity:
-            Yi += 0.5 * self._Y_inertial(q, z, z)
+            Yi += self._Y_inertial(q, self._z, self._z)
         if not self.friction:
             return Yi
         return np.hstack([Yi, self.friction_columns(qd)])

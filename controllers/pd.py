@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Controller, diag
+from controllers.base import Controller
 from controllers.registry import register
 
 
@@ -24,7 +24,5 @@ class PD(Controller):
     adaptive = False
 
     def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
-        g = self.gains
-        kv, kp = diag(g.kv, self.n), diag(g.kp, self.n)
-        tau = g.H0 @ (kv * (ref_qd - qd) + kp * (ref_q - q))
+        tau = self.gains.H0 @ (self.kv * (ref_qd - qd) + self.kp * (ref_q - q))
         return tau, np.zeros_like(x)

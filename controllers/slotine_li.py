@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from controllers.base import Controller, diag
+from controllers.base import Controller
 from controllers.registry import register
 
 
@@ -19,8 +19,7 @@ class SlotineLi(Controller):
     """Adaptive Slotine-Li controller with the orthodox (Lyapunov) tuning rule."""
 
     def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
-        g = self.gains
-        Lam, kd = diag(g.Lam, self.n), diag(g.kd, self.n)
+        g, Lam, kd = self.gains, self.Lam, self.kd
         qe, qde = ref_q - q, ref_qd - qd
         qdr = ref_qd + Lam * qe
         qddr = ref_qdd + Lam * qde

@@ -1,0 +1,38 @@
+# adaptive-bench: every target installs what it needs into .venv first.
+PY      ?= python3
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+JOBS    ?= 2
+OUT     ?= results
+
+.PHONY: install bench test perf lint video clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+bench: $(STAMP)
+	$(BIN)/python -m bench bench --jobs $(JOBS) --out $(OUT)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+perf: $(STAMP)
+	$(BIN)/python -m bench perf
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/mypy controllers/base.py controllers/model.py bench/harness.py bench/config.py bench/timing.py
+
+video: $(STAMP)
+	MUJOCO_GL=egl $(BIN)/python -m bench video rt-motor --controller kelly --compare slotine_li --out $(OUT)/videos/rt-motor.mp4
+	MUJOCO_GL=egl $(BIN)/python -m bench video xy-sim --controller kelly --compare slotine_li --out $(OUT)/videos/xy-sim.mp4
+	MUJOCO_GL=egl $(BIN)/python -m bench video xy-exp-flex-circle --controller kelly --compare slotine_li --out $(OUT)/videos/xy-exp-flex-circle.mp4
+
+clean:
+	rm -rf $(OUT) .pytest_cache .ruff_cache .mypy_cache
