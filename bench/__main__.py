@@ -57,7 +57,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     sc = get_scenario(args.scenario)
     controllers.get(args.controller)
-    cfg = sc.effective(_overrides(args))
+    cfg = sc.effective(_overrides(args), args.controller)
     ep = run_episode(cfg, args.controller)
     met = compute(ep, sc.name)
     out = met.to_dict()

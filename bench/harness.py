@@ -87,7 +87,7 @@ def make_controller(name: str, cfg: dict[str, Any]) -> Controller:
     model = robot.model(cfg)
     cls = get_controller(name)
     frac = cfg["ct_theta_fraction"] if not cls.adaptive else cfg["theta0_fraction"]
-    theta0 = frac * robot.theta_true(cfg)
+    theta0 = frac * robot.theta_nominal(cfg)
     return cls(model, make_gains(cfg, robot, model), theta0, adapt=cfg["adapt"])
 
 
@@ -106,7 +106,7 @@ class _Sensing:
             ),
             n,
         )
-        scales = robot.encoder_scales(cfg) if hasattr(robot, "encoder_scales") else None
+        scales = robot.encoder_scales(cfg)
         if scales is not None:
             self.sensor = PositionSensor(
                 [
@@ -119,7 +119,9 @@ class _Sensing:
         if self.kind == "kalman":
             p1, p2 = robot.observer_model(cfg)
             if cfg["kalman_gain"] == "report":
-                k = np.stack([KalmanGain.report(ax, ts) for ax in ("x", "y")[:n]])
+                if n != 2:
+                    raise ConfigError("the report's Kalman gains exist for the two XY axes only")
+                k = np.stack([KalmanGain.report(ax, ts) for ax in ("x", "y")])
             else:
                 k = np.stack(
                     [
@@ -217,6 +219,8 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
             u_prev = line.push(tau)
             U[k] = u_prev
             plant.write(d, u_prev)
+            if plant.has_update:
+                plant.update(d)
             mujoco.mj_step(m, d, nstep)
             # one cheap test per sample; the reason is worked out only when it fails
             if not (abs(d.qpos.sum() + x.sum() + tau.sum()) < _HUGE

@@ -18,6 +18,9 @@ from bench.plants.base import MJCF_DIR, Array, Plant
 from bench.plants.rt_robot import SCENES as RT_SCENES
 from bench.plants.rt_robot import THETA_TRUE as RT_THETA
 from bench.plants.rt_robot import RTRobotPlant
+from bench.plants.xy_table import SCENES as XY_SCENES
+from bench.plants.xy_table import XYTablePlant
+from bench.plants.xy_table_params import THETA_REPORT, XYTableParams
 from bench.trajectories import get_trajectory
 from controllers.model import FrictionColumn, PinocchioModel, RegressorModel, ThetaDef
 
@@ -90,6 +93,14 @@ class Robot:
         """Default |q_d − q| that ends a run as diverged [controller units]."""
         return 10.0
 
+    def observer_model(self, cfg: dict[str, Any]) -> tuple[Array, Array]:
+        """(P1, P2) per axis for the Kalman observer (default: diag H(q0), no friction)."""
+        return np.diag(self.H0(cfg)).copy(), np.zeros(len(self.H0(cfg)))
+
+    def encoder_scales(self, cfg: dict[str, Any]) -> Array | None:
+        """Coordinate per encoder angle (None: the coordinates are the encoder angles)."""
+        return None
+
     def reference(self, cfg: dict[str, Any], t: Array) -> tuple[Array, Array, Array]:
         """Desired ``(q, q̇, q̈)`` in controller coordinates on the times ``t``."""
         return get_trajectory(cfg["trajectory"])(t)
@@ -158,3 +169,87 @@ class RTRobot(Robot):
     def gamma_inv(self, cfg: dict[str, Any], p: int) -> Array:
         # §3.3: Γ⁻¹ = 100 I; App. B.3: friction entries 50 (as in van Gerwen).
         return np.array([100.0, 100.0, 100.0, 50.0, 50.0][:p])
+
+
+#: §5.1's linear controller model: θ1 [kg], θ2 [kg], θ3 [N], θ4 [N] (not the plant's values)
+XY_THETA_CH5 = np.array([46.5, 4.3, 50.0, 15.0])
+#: §4.2's adaptation gain (native units: kg m², kg m², N m, N m)
+XY_GAMMA_INV = np.array([2.5e-7, 2.5e-8, 0.1, 0.01])
+
+
+@register_robot("xy_table")
+class XYTable(Robot):
+    """XY-table of report chapters 4 and 5 (variants flexible / rigid; units native/linear).
+
+    The controller model is eqs. 4.1–4.2 (native: q = (φ1, φ3) [rad], θ in kg m², N m) or
+    5.1–5.2 (linear: q = (x, y) = (r_x φ1, r_y φ3) [m], θ in kg, N), built by Pinocchio from
+    ``mjcf/xy_table/controller_model.xml`` with the declared map θ1 = I_zz(wheel 1)/s_x²,
+    θ2 = I_zz(wheel 3)/s_y² (s = r in linear units, 1 otherwise) and Coulomb columns
+    +sign(q̇) for θ3, θ4 (App. D with NOTES 3 and 12).
+
+    In linear units Γ⁻¹ of §4.2 is carried over physically: θ_lin = θ/r² (inertia), θ/r
+    (friction) and q = r φ give Γ⁻¹_lin = Γ⁻¹/r⁴ and Γ⁻¹/r².
+    """
+
+    variants = tuple(XY_SCENES)
+    trajectories = ("xy_diagonal_4", "xy_circle_4", "xy_diagonal_5", "xy_circle_5")
+    params = XYTableParams()
+
+    def _r(self) -> Array:
+        return np.array([self.params.r_x, self.params.r_y])
+
+    def _scale(self, cfg: dict[str, Any]) -> Array:
+        return self._r() if cfg["units"] == "linear" else np.ones(2)
+
+    def plant(self, cfg: dict[str, Any]) -> Plant:
+        return XYTablePlant(cfg["variant"], cfg["physics_dt"], cfg["units"], cfg["weight_ee"],
+                            cfg["motor_dynamics"], cfg["harmonic_friction"], self.params)
+
+    def model(self, cfg: dict[str, Any]) -> RegressorModel:
+        s = self._scale(cfg)
+        lin = cfg["units"] == "linear"
+        theta = (
+            ThetaDef("theta1", "kg" if lin else "kg m^2", (("wheel_1_equivalent", "Izz", 1 / s[0] ** 2),)),
+            ThetaDef("theta2", "kg" if lin else "kg m^2", (("wheel_3_equivalent", "Izz", 1 / s[1] ** 2),)),
+        )
+        fu = "N" if lin else "N m"
+        fric = (FrictionColumn("theta3", fu, 0, "coulomb"), FrictionColumn("theta4", fu, 1, "coulomb"))
+        coords = ("x_motor", "y_motor") if lin else ("phi1", "phi3")
+        return PinocchioModel(MJCF_DIR / "xy_table" / "controller_model.xml", coords,
+                              ("phi1", "phi3"), theta, fric, scale=s)
+
+    def theta_true(self, cfg: dict[str, Any]) -> Array:
+        s = self._scale(cfg)
+        t = np.array(THETA_REPORT)
+        return np.array([t[0] / s[0] ** 2, t[1] / s[1] ** 2, t[2] / s[0], t[3] / s[1]])
+
+    def theta_nominal(self, cfg: dict[str, Any]) -> Array:
+        return XY_THETA_CH5.copy() if cfg["units"] == "linear" else self.theta_true(cfg)
+
+    def H0(self, cfg: dict[str, Any]) -> Array:
+        return np.diag(self.theta_nominal(cfg)[:2])
+
+    def gamma_inv(self, cfg: dict[str, Any], p: int) -> Array:
+        s = self._scale(cfg)
+        return XY_GAMMA_INV / np.array([s[0] ** 4, s[1] ** 4, s[0] ** 2, s[1] ** 2])
+
+    def divergence_bound(self, cfg: dict[str, Any]) -> float:
+        return 0.2 if cfg["units"] == "linear" else 0.2 / self.params.r_x
+
+    def reference(self, cfg: dict[str, Any], t: Array) -> tuple[Array, Array, Array]:
+        x, xd, xdd = get_trajectory(cfg["trajectory"])(t)
+        s = self._r() if cfg["units"] == "native" else np.ones(2)
+        return x / s, xd / s, xdd / s  # end-effector path to wheel angles (native units)
+
+    def reference_report(self, cfg: dict[str, Any], t: Array, ref_q: Array) -> Array:
+        x = get_trajectory(cfg["trajectory"])(t)[0]
+        return np.hstack([x, x]) if cfg["units"] == "linear" else x
+
+    def observer_model(self, cfg: dict[str, Any]) -> tuple[Array, Array]:
+        """(P1, P2) per axis of the observer model 5.1–5.2: the model's θ1,2 and θ3,4."""
+        th = self.theta_nominal(cfg)
+        return th[:2], th[2:]
+
+    def encoder_scales(self, cfg: dict[str, Any]) -> Array:
+        """Controller coordinate per wheel angle (the encoders sit on the motor shafts)."""
+        return self._scale(cfg)

@@ -36,10 +36,15 @@ class Scenario:
     figures: tuple[str, ...]
     description: str
     config: dict[str, Any] = field(default_factory=dict)
+    by_controller: dict[str, dict[str, Any]] = field(default_factory=dict)
 
-    def effective(self, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
-        """The complete, validated configuration with ``overrides`` applied."""
+    def effective(
+        self, overrides: dict[str, Any] | None = None, controller: str | None = None
+    ) -> dict[str, Any]:
+        """The complete, validated configuration: scenario keys, then the controller's own
+        keys (e.g. §5.4.2's per-controller ω0), then ``overrides``."""
         cfg = dict(self.config)
+        cfg.update(self.by_controller.get(controller or "", {}))
         cfg.update(overrides or {})
         return validate(cfg)
 
@@ -72,11 +77,14 @@ SWEEPS: dict[str, Sweep] = {}
 
 
 def scenario(
-    name: str, section: str, figures: tuple[str, ...], description: str, **config: Any
+    name: str, section: str, figures: tuple[str, ...], description: str,
+    by_controller: dict[str, dict[str, Any]] | None = None, **config: Any
 ) -> Scenario:
     """Register a scenario (its configuration is validated now)."""
-    sc = Scenario(name, section, figures, description, config)
+    sc = Scenario(name, section, figures, description, config, by_controller or {})
     sc.effective()
+    for c in sc.by_controller:
+        sc.effective(controller=c)
     SCENARIOS[name] = sc
     return sc
 
@@ -137,3 +145,58 @@ sweep("B2-theta0", "rt-motor", "theta0_fraction", (0.0, 1.0), REPORT_PAIR,
       ("B.21", "B.22", "B.23", "B.24", "B.25"))
 sweep("B3-friction", "rt-motor-friction", "theta0_fraction", (0.0,), REPORT_PAIR,
       ("B.26", "B.27", "B.28", "B.29", "B.30", "B.31", "B.32"))
+
+# --- chapter 4: XY-table simulations (§4.2, App. E) ---------------------------------------
+# Continuous-time simulations in the report: sampled at 1 ms here. Feedback on the weighted
+# mix W_m = 0.4 motor, W_e = 0.6 end effector (§4.2). Γ⁻¹ is tiny (van Gerwen), so the
+# estimates must start at the true values (100 %): Kelly's whole input is Φθ̂.
+_XY4 = {"robot": "xy_table", "duration": 4.0, "control_period": 0.001, "units": "native",
+        "weight_ee": 0.6, "theta0_fraction": 1.0, "kv": 20.0, "kp": 100.0,
+        "kd": [23.4e-2, 2.80e-2], "Lambda": 5.0, "lambda": 10.0}
+scenario("xy-sim", "91.044 §4.3", ("4.3", "4.4", "4.5", "4.6", "4.7", "4.8"),
+         "flexible XY-table, rigid controller model, §4.2 path as printed (a diagonal)",
+         **_XY4, variant="flexible", trajectory="xy_diagonal_4")
+scenario("xy-sim-circle", "91.044 §4.3 (NOTES 5)", (),
+         "xy-sim on the circle §4.2 meant (π/2 phase)",
+         **_XY4, variant="flexible", trajectory="xy_circle_4")
+scenario("xy-sim-rigid", "91.044 §4.3, rigid table", (),
+         "rigid XY-table (screws on), §4.2 path as printed",
+         **_XY4, variant="rigid", trajectory="xy_diagonal_4")
+sweep("E1-lambda", "xy-sim", "lambda", (5.0, 10.0, 25.0), ("kelly",), ("E.1", "E.2"))
+
+# --- chapter 5: XY-table "experiments" (§5.4, App. G, H) ----------------------------------
+# 8 ms sampling, motor encoders only (2000 counts/rev: a 500-line encoder read in quadrature,
+# chosen), Kalman observer with the report's gains (App. F) predicting one sample ahead, the
+# input applied from the next sample, motor/amplifier lag and harmonic friction (§5.3). The
+# controller model is the linear one of §5.1 (θ = 46.5 kg, 4.3 kg, 50 N, 15 N), which is not
+# the plant's (46.5 kg, 4.3 kg, 56.4 N, 2.48 N); the estimates start at the model values.
+_XY5 = {"robot": "xy_table", "duration": 5.0, "control_period": 0.008, "units": "linear",
+        "observer": "kalman", "kalman_gain": "report", "input_delay": 1,
+        "encoder_counts": 2000, "motor_dynamics": True, "harmonic_friction": 0.2,
+        "acceleration": "observer", "theta0_fraction": 1.0, "beta": 0.7}
+_W_RIGID = 4.0 * 2 * 3.141592653589793
+for _table, _figs in (("rigid", {"diagonal": ("5.1", "5.2", "5.3", "5.4", "5.5", "5.6"),
+                                  "circle": ("5.7", "5.8", "5.9", "5.10", "5.11", "5.12")}),
+                      ("flex", {"diagonal": ("5.13", "5.14", "5.15", "5.16", "5.17", "5.18"),
+                                "circle": ("5.19", "5.20", "5.21", "5.22", "5.23", "5.24")})):
+    for _path in ("diagonal", "circle"):
+        _lam = 20.0 if _path == "diagonal" else 5.0
+        _byc = ({} if _table == "rigid" else
+                {"kelly": {"omega0": [3.5 * 2 * 3.141592653589793, _W_RIGID]},
+                 "slotine_li": {"omega0": [2.5 * 2 * 3.141592653589793, _W_RIGID]}})
+        scenario(f"xy-exp-{_table}-{_path}", f"91.044 §5.4.{1 if _table == 'rigid' else 2}",
+                 _figs[_path],
+                 f"{_table} XY-table experiment, {_path}, 8 ms, encoders + Kalman, λ = {_lam:g}",
+                 by_controller=_byc, **_XY5,
+                 variant="rigid" if _table == "rigid" else "flexible",
+                 trajectory=f"xy_{_path}_5", omega0=_W_RIGID, **{"lambda": _lam})
+for _path, _figs in (("diagonal", ("H.1", "H.2", "H.3", "H.4", "H.5", "H.6")),
+                     ("circle", ("H.7", "H.8", "H.9", "H.10", "H.11", "H.12"))):
+    scenario(f"xy-exp-rigid-{_path}-25", "91.044 App. H", _figs,
+             f"rigid XY-table experiment, {_path}, 25 % initial estimates",
+             **{**_XY5, "theta0_fraction": 0.25}, variant="rigid",
+             trajectory=f"xy_{_path}_5", omega0=_W_RIGID,
+             **{"lambda": 20.0 if _path == "diagonal" else 5.0})
+sweep("G1-lambda", "xy-exp-rigid-diagonal", "lambda", (10.0, 20.0), ("kelly",), ("G.1", "G.2"))
+sweep("E3-lambda", "xy-exp-rigid-circle", "lambda", (5.0, 10.0, 20.0), ("kelly",),
+      ("E.3", "E.4"))

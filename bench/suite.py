@@ -81,7 +81,7 @@ def _execute(job: Job, folder: str, version: str) -> dict[str, Any]:
 
     runs = Path(folder) / "runs"
     sc = get_scenario(job.scenario)
-    cfg = sc.effective(job.overrides)
+    cfg = sc.effective(job.overrides, job.controller)
     h = config_hash(cfg, job.controller, version)
     side = runs / f"{job.run_id}.json"
     if side.is_file() and (runs / f"{job.run_id}.npz").is_file():

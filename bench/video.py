@@ -76,6 +76,7 @@ _MAX_PATH_SEGMENTS = 300
 _MAX_TRACE_SEGMENTS = 500
 _MAX_TRACE_SAMPLES = 4000  # site positions computed per episode (uniform in sample index)
 _SEGMENT_TOL = 1e-2  # minimum polyline segment length, relative to the path's extent [-]
+_TRACE_LIFT = 3e-3  # fraction of the distance to the camera the trace is drawn nearer [-]
 _CRF = 20  # libx264 constant rate factor (0 lossless .. 51 worst)
 _EGL_MODULE = "mujoco.egl"
 
@@ -574,14 +575,15 @@ def _render(
                 _set_state(mujoco, model, data, ep, i)
                 renderer.update_scene(data, camera=cam_id)
                 scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
-                # The trace first: it wins depth ties where it lies on the desired path, which
-                # is drawn wider and so shows as a green rim around a well-tracking trace.
+                if desired is not None:
+                    _add_polyline(mujoco, scene, desired, desired_rgba, 2.0 * lw)
                 if site_id is not None and ep.trace is not None and ep.trace_idx is not None:
                     n = int(np.searchsorted(ep.trace_idx, i, side="right"))
                     trace = np.vstack([ep.trace[:n], data.site_xpos[site_id][None, :]])
+                    # Pulled 0.3 % towards the camera, the trace wins the depth test where it
+                    # lies on the (wider) desired path: a green rim around a good trace.
+                    trace += _TRACE_LIFT * (data.cam_xpos[cam_id] - trace)
                     _add_polyline(mujoco, scene, trace, trace_rgba, lw)
-                if desired is not None:
-                    _add_polyline(mujoco, scene, desired, desired_rgba, 2.0 * lw)
                 img = renderer.render()
                 frame[:, e * width : (e + 1) * width] = overlay.apply(
                     img, ep.label, float(ep.times[i]), legend

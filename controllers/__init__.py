@@ -3,9 +3,16 @@
 Importing this package registers every controller in :data:`CONTROLLERS`.
 """
 
-from controllers import computed_torque, kelly, pd, slotine_li  # noqa: F401  (registration)
-from controllers import (  # noqa: F401  (registration of Tar's controllers)
-    aid, aid_svd, slotine_li_int, slotine_li_int_svd, slotine_li_svd,
+from controllers import (  # noqa: F401  (registration)
+    aid,
+    aid_svd,
+    computed_torque,
+    kelly,
+    pd,
+    slotine_li,
+    slotine_li_int,
+    slotine_li_int_svd,
+    slotine_li_svd,
 )
 from controllers.base import Controller, Gains
 from controllers.errors import AdaptiveBenchError, ControllerError

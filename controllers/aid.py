@@ -11,19 +11,20 @@ parameters :math:`p`, :math:`\\tilde p = \\hat p - p`, :math:`\\Phi(q, \\dot q, 
     \\tau &= \\hat H(q)(\\ddot q_N + K_D\\dot e + K_P e) + \\hat h(q, \\dot q)
           = Y(q, \\dot q, \\dot q, \\ddot q_N + K_D\\dot e + K_P e)\\,\\hat p \\\\
     \\ddot e + K_D\\dot e + K_P e &= \\hat H^{-1}\\Phi(q, \\dot q, \\ddot q)(p - \\hat p)
-          \\qquad (\\text{subtract } \\hat H\\ddot q + \\hat h \\text{ from } H\\ddot q + h = \\tau)\\\\
+          \\qquad (H\\ddot q + h = \\tau \\text{ minus } \\hat H\\ddot q + \\hat h)\\\\
     \\dot x &= A x - B\\hat H^{-1}\\Phi\\tilde p, \\quad x = [e; \\dot e], \\quad
           A^T P + P A = -Q \\\\
-    V &= x^T P x + \\tilde p^T\\Gamma\\tilde p, \\quad
-    \\dot V = -x^T Q x - 2\\tilde p^T\\Phi^T\\hat H^{-1}B^T P x + 2\\tilde p^T\\Gamma\\dot{\\hat p}\\\\
+    V &= x^T P x + \\tilde p^T\\Gamma\\tilde p, \\\\
+    \\dot V &= -x^T Q x - 2\\tilde p^T\\Phi^T\\hat H^{-1}B^T P x
+          + 2\\tilde p^T\\Gamma\\dot{\\hat p}\\\\
     \\dot{\\hat p} &= \\Gamma^{-1}\\Phi^T\\hat H^{-1}B^T P x
           \\quad\\Rightarrow\\quad \\dot V = -x^T Q x \\le 0
 
 (The issue text writes the right-hand side of the error equation with :math:`\\hat p - p`; with
 :math:`e = q_N - q` the derivation gives :math:`p - \\hat p`, as in Craig et al.'s
-:math:`\\tilde\\phi = \\phi - \\hat\\phi`.) The rule needs :math:`\\hat H^{-1}` (:math:`\\hat H` must
-stay positive definite; Craig et al. add a projection, omitted here) and the measured
-acceleration :math:`\\ddot q` in :math:`\\Phi = Y(q, \\dot q, \\dot q, \\ddot q)`.
+:math:`\\tilde\\phi = \\phi - \\hat\\phi`.) The rule needs :math:`\\hat H^{-1}`
+(:math:`\\hat H` must stay positive definite; Craig et al. add a projection, omitted here)
+and the measured acceleration :math:`\\ddot q` in :math:`\\Phi = Y(q, \\dot q, \\dot q, \\ddot q)`.
 
 Gains: :math:`K_P` = ``kp``, :math:`K_D` = ``kv`` (Kelly's names, [1/s²], [1/s]),
 :math:`\\Gamma^{-1}` = ``gamma_inv``, :math:`Q = q_Q I` with :math:`q_Q` =
@@ -34,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Array, Controller, Gains, diag
+from controllers.base import Array, Controller, Gains
 from controllers.errors import ControllerError
 from controllers.lyapunov import error_system, solve_P
 from controllers.model import RegressorModel
@@ -51,12 +52,12 @@ class AdaptiveInverseDynamics(Controller):
         self, model: RegressorModel, gains: Gains, theta0: Array, adapt: bool = True
     ) -> None:
         super().__init__(model, gains, theta0, adapt)
-        self.K_P, self.K_D = diag(gains.kp, self.n), diag(gains.kv, self.n)
+        self.K_P, self.K_D = self.kp, self.kv  # seed names of Kelly's K_p, K_v (diagonals)
         self.A, self.B = error_system(self.K_P, self.K_D)
         self.Q = gains.extra.get("aid_Q", 1.0) * np.eye(2 * self.n)
         self.P = solve_P(self.A, self.Q)  # Aᵀ P + P A = −Q
 
-    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
         e, ed = ref_q - q, ref_qd - qd
         p_hat = x[: self.p]
         u = ref_qdd + self.K_D * ed + self.K_P * e  # q̈_N + K_D ė + K_P e

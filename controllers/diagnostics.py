@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Array, Controller, diag
+from controllers.base import Array, Controller
 from controllers.errors import ControllerError
 
 #: controllers whose law is τ = Y(q, q̇, v, v̇) p̂ + K_D r (T2 applies).
@@ -50,12 +50,12 @@ def t2_sides(ctrl: Controller, theta: Array, q: Array, qd: Array, ref_q: Array,
     if getattr(ctrl, "integrating", False):
         r, v, vd = ctrl.metric(q, qd, ref_q, ref_qd, ref_qdd, x)  # (S, v̆, dv̆/dt)
     else:
-        Lam = diag(ctrl.gains.Lam, ctrl.n)
+        Lam = ctrl.Lam
         v, vd = ref_qd + Lam * (ref_q - q), ref_qdd + Lam * (ref_qd - qd)
         r = v - qd
     p_tilde = ctrl.theta_hat(x) - theta
     W = 0.5 * r @ ctrl.model.H(q, theta) @ r
-    rhs = -r @ (diag(ctrl.gains.kd, ctrl.n) * r) - r @ ctrl.model.Y(q, qd, v, vd) @ p_tilde
+    rhs = -r @ (ctrl.kd * r) - r @ ctrl.model.Y(q, qd, v, vd) @ p_tilde
     return float(W), float(rhs)
 
 

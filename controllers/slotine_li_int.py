@@ -43,7 +43,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Array, Controller, diag
+from controllers.base import Array, Controller, Gains, diag
+from controllers.model import RegressorModel
 from controllers.registry import register
 
 
@@ -54,27 +55,29 @@ class SlotineLiInt(Controller):
     #: the error metric is S = ė + 2Λe + Λ²∫e (read by :mod:`controllers.diagnostics`).
     integrating = True
 
+    def __init__(self, model: RegressorModel, gains: Gains, theta0: Array,
+                 adapt: bool = True) -> None:
+        super().__init__(model, gains, theta0, adapt)
+        #: the pole Λ of the integrating metric (diagonal) [1/s]
+        self.Lam_I = diag(gains.extra.get("ki_lambda", gains.Lam), self.n)
+
     def n_extra(self) -> int:
         return self.n  # ∫e
-
-    def Lam_i(self) -> Array:
-        """The pole :math:`\\Lambda` of the integrating metric (diagonal) [1/s]."""
-        return diag(self.gains.extra.get("ki_lambda", self.gains.Lam), self.n)
 
     def metric(self, q: Array, qd: Array, ref_q: Array, ref_qd: Array, ref_qdd: Array,
                x: Array) -> tuple[Array, Array, Array]:
         """Return :math:`(S, \\breve v, \\dot{\\breve v})` of eq. 4.5.11."""
-        Lam, ie = self.Lam_i(), x[self.p :]
+        Lam, ie = self.Lam_I, x[self.p :]
         e, ed = ref_q - q, ref_qd - qd
         v = ref_qd + 2 * Lam * e + Lam**2 * ie
         vd = ref_qdd + 2 * Lam * ed + Lam**2 * e
         return v - qd, v, vd
 
-    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
         S, v, vd = self.metric(q, qd, ref_q, ref_qd, ref_qdd, x)
         p_hat = x[: self.p]
         Y = self.model.Y(q, qd, v, vd)
-        tau = Y @ p_hat + diag(self.gains.kd, self.n) * S  # eq. 4.5.12
+        tau = Y @ p_hat + self.kd * S  # eq. 4.5.12
         p_dot = self._adapt(self._tune(Y, q, qd, qdd, S, ref_q, ref_qd, ref_qdd, p_hat))
         return tau, np.concatenate([p_dot, ref_q - q])  # d/dt ∫e = e
 

@@ -13,9 +13,10 @@ Control law, metric :math:`S = \\dot e + 2\\Lambda e + \\Lambda^2\\int e` and mo
         &\\quad (4.5.19)
 
 with :math:`\\Upsilon = \\Xi = Y(q, \\dot q, \\dot q, \\ddot q)`,
-:math:`\\dot S = \\ddot e + 2\\Lambda\\dot e + \\Lambda^2 e`, :math:`\\ddot e = \\ddot q_N - \\ddot q`
-(needs the measured acceleration), :math:`\\gamma` = ``svd_gamma`` [1/s], truncated
-:math:`\\Upsilon^+` of :mod:`controllers.svd`. 4.5.13 still gives
+:math:`\\dot S = \\ddot e + 2\\Lambda\\dot e + \\Lambda^2 e`,
+:math:`\\ddot e = \\ddot q_N - \\ddot q` (needs the measured acceleration),
+:math:`\\gamma` = ``svd_gamma`` [1/s], truncated :math:`\\Upsilon^+` of :mod:`controllers.svd`.
+4.5.13 still gives
 :math:`\\tfrac{d}{dt}(\\tfrac12 S^T H S) = -S^T K_D S - S^T Y\\tilde p`.
 """
 
@@ -40,6 +41,6 @@ class SlotineLiIntSVD(SlotineLiInt):
             return 0.0 * p_hat
         if qdd is None:
             raise ControllerError(f"{self.name}: the tuning rule needs the measured acceleration")
-        Lam = self.Lam_i()
+        Lam = self.Lam_I
         Sd = (ref_qdd - qdd) + 2 * Lam * (ref_qd - qd) + Lam**2 * (ref_q - q)  # Ṡ
         return svd_tune(self, q, qd, qdd, S, Sd, p_hat)

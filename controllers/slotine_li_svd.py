@@ -15,8 +15,8 @@ Notation of the seed: :math:`e = q_N - q`, :math:`v = \\dot q_N + \\Lambda e`,
 (4.5.9 is 4.5.3 inserted into :math:`H\\ddot q + C\\dot q + g = \\tau` with
 :math:`\\hat H\\ddot q + \\hat C\\dot q + \\hat g` subtracted from both sides;
 :math:`\\Xi = Y(q, \\dot q, \\dot q, \\ddot q)`). Its left-hand side :math:`b` is measurable, with
-:math:`\\dot r = \\ddot e + \\Lambda\\dot e`, :math:`\\ddot e = \\ddot q_N - \\ddot q`. The tuning rule
-replaces :math:`\\Gamma^{-1}Y^T r` (4.5.8) by
+:math:`\\dot r = \\ddot e + \\Lambda\\dot e`, :math:`\\ddot e = \\ddot q_N - \\ddot q`. The tuning
+rule replaces :math:`\\Gamma^{-1}Y^T r` (4.5.8) by
 
 .. math::
 
@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Array, Controller, diag
+from controllers.base import Array, Controller
 from controllers.errors import ControllerError
 from controllers.registry import register
 from controllers.svd import pinv_step
@@ -49,7 +49,7 @@ def svd_tune(ctrl: Controller, q: Array, qd: Array, qdd: Array, r: Array, rd: Ar
     g = ctrl.gains
     Y = ctrl.model.Y
     # Ĥ ṙ + Ĉ r = Y(q, q̇, r, ṙ) p̂ − (ĝ + f̂), Y is affine in its last two arguments.
-    b = (Y(q, qd, r, rd) - Y(q, qd, 0.0 * r, 0.0 * r)) @ p_hat + diag(g.kd, ctrl.n) * r
+    b = (Y(q, qd, r, rd) - Y(q, qd, 0.0 * r, 0.0 * r)) @ p_hat + ctrl.kd * r
     Xi = Y(q, qd, qd, qdd)  # Ξ(q, q̇, q̈), eq. 4.5.9
     return g.svd_gamma * pinv_step(Xi, b, g.svd_threshold, g.extra.get("svd_atol", 0.0))
 
@@ -60,8 +60,8 @@ class SlotineLiSVD(Controller):
 
     needs_acceleration = True
 
-    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
-        Lam, K_D = diag(self.gains.Lam, self.n), diag(self.gains.kd, self.n)
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
+        Lam, K_D = self.Lam, self.kd
         e, ed = ref_q - q, ref_qd - qd
         v, vd = ref_qd + Lam * e, ref_qdd + Lam * ed
         r = v - qd  # r = ė + Λe

@@ -11,9 +11,9 @@ The non-orthodox rules have the form :math:`\\dot{\\hat p} = \\gamma\\,\\Xi^+ b`
 
 Small singular values are *truncated*, not damped: a direction :math:`v_i` with
 :math:`\\sigma_i < \\sigma_{\\min}` is not inverted and the estimate does not move along it in
-this step. With exact data :math:`\\Xi^+ b = \\Xi^+\\Xi(p - \\hat p)` is the orthogonal projection of
-the estimation error onto the retained right singular vectors, so a step never exceeds the
-error itself, whatever :math:`\\sigma_i`; truncation bounds the amplification
+this step. With exact data :math:`\\Xi^+ b = \\Xi^+\\Xi(p - \\hat p)` is the orthogonal
+projection of the estimation error onto the retained right singular vectors, so a step
+never exceeds the error itself, whatever :math:`\\sigma_i`; truncation bounds the amplification
 (:math:`\\le 1/\\sigma_{\\min}`) of errors in :math:`b` (noise, a delayed acceleration).
 :math:`\\epsilon_{\\mathrm{rel}}` is ``Gains.svd_threshold``, :math:`\\epsilon_{\\mathrm{abs}}` is
 ``Gains.extra["svd_atol"]`` (default 0). The singular values carry the units of the columns of

@@ -6,7 +6,8 @@ parameters :math:`\\theta = (\\theta_1, \\theta_2, \\theta_3) = (15\\,\\mathrm{k
 
 .. math::
 
-    H = \\begin{bmatrix}\\theta_1 & 0\\\\ 0 & \\theta_3 - 2\\theta_2 r + \\theta_1 r^2\\end{bmatrix},
+    H = \\begin{bmatrix}\\theta_1 & 0\\\\
+        0 & \\theta_3 - 2\\theta_2 r + \\theta_1 r^2\\end{bmatrix},
     \\qquad
     C = \\begin{bmatrix}0 & -a\\dot\\varphi\\\\ a\\dot\\varphi & a\\dot r\\end{bmatrix}
     \\quad (\\text{Christoffel}, \\dot H - 2C \\text{ skew}).
@@ -40,7 +41,7 @@ class RTRobotModel(RegressorModel):
     theta_units = ("kg", "kg m", "kg m^2")
     friction = ()
 
-    def Y(self, q, qd, qdr, qddr):  # noqa: D102
+    def Y(self, q, qd, qdr, qddr):
         r, (rd, phid) = q[0], qd
         w = phid * qdr[0] + rd * qdr[1]  # φ̇ q̇r1 + ṙ q̇r2
         return np.array(
@@ -50,7 +51,7 @@ class RTRobotModel(RegressorModel):
             ]
         )
 
-    def H(self, q, theta):  # noqa: D102
+    def H(self, q, theta):
         t1, t2, t3 = theta[:3]
         return np.diag([t1, t3 - 2.0 * t2 * q[0] + t1 * q[0] ** 2])
 
@@ -98,14 +99,16 @@ def setpoint(q0: Array) -> Reference:
 def simulate_closed_loop(ctrl: Controller, ref: Reference, t_end: float, dt: float,
                          q0: Array, qd0: Array, x0: Array | None = None, *,
                          theta: Array = RT_THETA, disturbance: Array | None = None,
-                         sampled: bool = False) -> dict[str, Array]:
+                         sampled: bool = False, delayed_acc: bool = False) -> dict[str, Array]:
     """Run the controller on the analytic RT-robot.
 
     ``sampled=False``: one RK4 on ``[q, q̇, x_c]`` (continuous controller). The law is called
     twice per stage: τ does not depend on q̈, so the first call gives τ, the forward dynamics
     give the exact q̈, and the second call gives :math:`\\dot x_c` with it. ``sampled=True``:
     the harness's scheme — τ held over dt, :math:`x_c` by forward Euler, plant by one RK4 step;
-    q̈ passed to the law is the exact acceleration at the sample under the new τ.
+    q̈ passed to the law is the exact acceleration at the sample under the new τ, or with
+    ``delayed_acc`` the one of the previous sample (state and τ one period old, as MuJoCo's
+    ``qacc`` read after ``mj_step``; zero at the first sample).
 
     Returns:
         dict of arrays ``t, q, qd, qdd, x, tau`` on the grid ``k dt`` (tau, qdd at the samples).
@@ -113,11 +116,15 @@ def simulate_closed_loop(ctrl: Controller, ref: Reference, t_end: float, dt: flo
     n = len(q0)
     x = ctrl.initial_state(q0, qd0, *ref(0.0)[:2]) if x0 is None else np.array(x0, dtype=float)
 
+    last = [np.zeros(n)]  # acceleration of the previous sample (delayed_acc)
+
     def control(t, q, qd, xc):
         rq, rqd, rqdd = ref(t)
         tau, _ = ctrl.law(t, q, qd, np.zeros(n), rq, rqd, rqdd, xc)
         qdd = rt_forward_dynamics(q, qd, tau, theta, disturbance)
-        _, xdot = ctrl.law(t, q, qd, qdd, rq, rqd, rqdd, xc)
+        _, xdot = ctrl.law(t, q, qd, last[0] if delayed_acc else qdd, rq, rqd, rqdd, xc)
+        if delayed_acc:
+            last[0] = qdd
         return tau, qdd, xdot
 
     def f_cont(t, z):
@@ -132,6 +139,8 @@ def simulate_closed_loop(ctrl: Controller, ref: Reference, t_end: float, dt: flo
         k4 = f(t + dt, z + dt * k3)
         return z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
+    if delayed_acc and not sampled:
+        raise ValueError("delayed_acc needs sampled=True")
     N = round(t_end / dt)
     out = {k: [] for k in ("t", "q", "qd", "qdd", "x", "tau")}
     z = np.concatenate([q0, qd0, x]).astype(float)

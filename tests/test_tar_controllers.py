@@ -69,8 +69,8 @@ def test_exact_parameters_track_section_3_2(name: str) -> None:
     assert np.max(np.abs(e[out["t"] >= 2.0])) < 1e-6
     if name.startswith("aid"):  # exact error dynamics ë + 20ė + 100e = 0, double pole −10
         t = out["t"][:, None]
-        np.testing.assert_allclose(e, np.broadcast_to(-0.05 * (1 + 10 * t) * np.exp(-10 * t), e.shape),
-                                   atol=1e-9)
+        exact = np.broadcast_to(-0.05 * (1 + 10 * t) * np.exp(-10 * t), e.shape)
+        np.testing.assert_allclose(e, exact, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", ("aid", *SVD))
@@ -176,7 +176,7 @@ def test_orthodox_rules_converge_with_persistent_excitation(name, kw, tol) -> No
         x = np.hstack([e, ed])
         V = np.einsum("ki,ij,kj->k", x, c.P, x) + np.sum(p_t**2 / c.gains.gamma_inv, 1)
     else:
-        r = ed + c.gains.Lam * e
+        r = ed + c.Lam * e
         V = 0.5 * np.einsum("ki,kij,kj->k", r, np.array([RT.H(q, RT_THETA) for q in out["q"]]),
                             r) + 0.5 * np.sum(p_t**2 / c.gains.gamma_inv, 1)
     assert np.max(np.diff(V)) < 1e-9 * V[0] and V[-1] < 1e-3 * V[0]
@@ -187,9 +187,9 @@ def test_orthodox_rules_converge_with_persistent_excitation(name, kw, tol) -> No
 def test_t2_identity_along_a_run(name: str) -> None:
     q0, qd0 = rt_reference(0.0)[:2]
     worst = []
-    for dt in (DT, DT / 2):
+    for dt in (DT / 2, DT / 4):
         c = make(name, TH0)
-        out = sim(c, rt_reference, 1.0, dt, q0 + np.array([0.05, -0.05]), qd0)
+        out = sim(c, rt_reference, 0.5, dt, q0 + np.array([0.05, -0.05]), qd0)
         sides = np.array([t2_sides(c, RT_THETA, q, qd, *rt_reference(t), x) for t, q, qd, x in
                           zip(out["t"], out["q"], out["qd"], out["x"], strict=True)])
         W, rhs = sides.T
@@ -197,10 +197,11 @@ def test_t2_identity_along_a_run(name: str) -> None:
         scale = np.max(np.abs(rhs))
         worst.append(np.max(np.abs(res)) / scale)
         # the opposite sign of the estimation term does not fit
-        wrong = rhs + 2 * (rhs + np.array([r @ (c.gains.kd * r) for r in _metric(c, out)]))
+        wrong = rhs + 2 * (rhs + np.array([r @ (c.kd * r) for r in _metric(c, out)]))
         assert np.max(np.abs(dW - wrong)) > 1e-2 * scale
-    # residual at the finite-difference level (measured ≤ 2.1e-3 of max|rhs|) and O(dt²)
-    assert worst[0] < 5e-3 and 3.5 < worst[0] / worst[1] < 4.5
+    # residual at the finite-difference level (measured ≤ 5.4e-4 of max|rhs| at dt = 0.5 ms),
+    # and O(dt²): halving dt divides it by 3.7–4.0 (measured)
+    assert worst[0] < 2e-3 and 3.5 < worst[0] / worst[1] < 4.5
 
 
 def _metric(c, out):
@@ -209,7 +210,7 @@ def _metric(c, out):
         if getattr(c, "integrating", False):
             yield c.metric(q, qd, rq, rqd, rqdd, x)[0]
         else:
-            yield rqd - qd + c.gains.Lam * (rq - q)
+            yield rqd - qd + c.Lam * (rq - q)
 
 
 def test_t2_rejects_other_controllers() -> None:

@@ -97,6 +97,33 @@ def test_lumped_values_exact() -> None:
     np.testing.assert_array_equal(analytic_c2(P), np.diag([P.theta1, P.theta2]))
 
 
+def test_mjcf_values_are_the_params() -> None:
+    # the numbers written into the MJCF are those of XYTableParams
+    m, _ = _load("xy_table.xml")
+    assert m.body("x_slide_2").mass[0] == P.m2
+    assert m.body("y_slideway").mass[0] == P.m_y
+    assert m.body("end_effector").mass[0] == P.m_e
+    np.testing.assert_allclose(m.body("y_slideway").ipos, [0, P.l / 2, 0], rtol=1e-15)
+    assert m.body("y_slideway").inertia[2] == pytest.approx(P.m_y * P.l**2 / 12, rel=1e-15)
+    assert m.tendon_armature[m.tendon("phi1").id] == pytest.approx(
+        P.J1 + P.m1 * P.r_x**2, rel=1e-15
+    )
+    assert m.tendon_armature[m.tendon("phi2").id] == P.J2
+    assert m.tendon_armature[m.tendon("phi3").id] == pytest.approx(P.J3, rel=1e-15)
+    fl = [m.tendon_frictionloss[m.tendon(f"phi{i}").id] for i in (1, 2, 3)]
+    np.testing.assert_allclose(fl, [P.W1, P.W2, P.W3], rtol=1e-15)
+    mr, _ = _load("xy_table_rigid.xml")
+    assert mr.body("x_slide_1").mass[0] == P.m1
+    assert mr.tendon_armature[mr.tendon("phi1").id] == pytest.approx(P.J1 + P.J2, rel=1e-15)
+    for model in (m, mr):
+        assert model.opt.timestep == 0.001
+        fric = model.tendon_frictionloss > 0
+        np.testing.assert_array_equal(model.tendon_solref_fri[fric], [[0.002, 1.0]] * fric.sum())
+        np.testing.assert_array_equal(
+            model.tendon_solimp_fri[fric, :3], [[0.99, 0.999, 0.001]] * fric.sum()
+        )
+
+
 def test_rigid_mujoco_mass_matrix_recovers_lumped_values() -> None:
     m, d = _load("scene_rigid.xml")
     assert m.nq == m.nv == 2

@@ -9,6 +9,7 @@ coordinates with :meth:`Plant.report_coords` after the run (vectorised, off the 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -20,13 +21,20 @@ Array = NDArray[np.float64]
 MJCF_DIR = Path(__file__).resolve().parents[2] / "mjcf"
 
 
-def load_model(scene: Path, physics_dt: float) -> mujoco.MjModel:
-    """Compile ``scene`` and set the physics step.
+def load_model(
+    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None
+) -> mujoco.MjModel:
+    """Compile ``scene`` (optionally edited through ``MjSpec``) and set the physics step.
 
     Friction-loss time constants authored as ``2 * timestep`` (NOTES, MuJoCo section) are
     rescaled to ``2 * physics_dt`` so that the friction stays as stiff as the step allows.
     """
-    m = mujoco.MjModel.from_xml_path(str(scene))
+    if edit is None:
+        m = mujoco.MjModel.from_xml_path(str(scene))
+    else:
+        spec = mujoco.MjSpec.from_file(str(scene))
+        edit(spec)
+        m = spec.compile()
     authored = m.opt.timestep
     m.opt.timestep = physics_dt
     fric_dof = m.dof_frictionloss > 0
@@ -55,9 +63,17 @@ class Plant(ABC):
     report_names: tuple[str, ...] = ()
     report_units: tuple[str, ...] = ()
 
-    def __init__(self, scene: Path, physics_dt: float) -> None:
+    #: True when :meth:`update` must be called before every control period
+    has_update: bool = False
+
+    def __init__(
+        self, scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None
+    ) -> None:
         self.scene = scene
-        self.model = load_model(scene, physics_dt)
+        self.model = load_model(scene, physics_dt, edit)
+
+    def update(self, d: mujoco.MjData) -> None:
+        """Refresh state-dependent model parameters (e.g. position-dependent friction)."""
 
     @property
     def n(self) -> int:
