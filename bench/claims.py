@@ -243,3 +243,94 @@ def _c6c(ix: Index, st: dict) -> float:
 def _c7(ix: Index, st: dict) -> float:
     rs = _sweep_rows(ix, "B1-theta0", "theta0_fraction", [0.0, 0.5, 0.75], "kelly")
     return monotone([total(r, "rms_error") for r in rs])
+
+
+# --- chapter 4 ------------------------------------------------------------------------------
+@quantity("C4_y_ratio")
+def _c4a(ix: Index, st: dict) -> float:
+    return 1.0 / _ratio(ix, "xy-sim", "rms_error", 1)
+
+
+def _bias(ix: Index, i: int) -> float:
+    f, r = row(ix, "xy-sim__kelly"), row(ix, "xy-sim-rigid__kelly")
+    bf = abs(vec(f, "theta_hat_final")[i] - vec(f, "theta_true")[i])
+    br = abs(vec(r, "theta_hat_final")[i] - vec(r, "theta_true")[i])
+    return bf / br if br > 0 else math.inf
+
+
+@quantity("C4_bias_theta4")
+def _c4b(ix: Index, st: dict) -> float:
+    return _bias(ix, 3)
+
+
+@quantity("C4_bias_theta2")
+def _c4c(ix: Index, st: dict) -> float:
+    return _bias(ix, 1)
+
+
+@quantity("C4_fluct_ratio")
+def _c4d(ix: Index, st: dict) -> float:
+    return rel_fluct(row(ix, "xy-sim__slotine_li")) / rel_fluct(row(ix, "xy-sim__kelly"))
+
+
+# --- chapter 5 ------------------------------------------------------------------------------
+def _motor_ratio(ix: Index, sc: str, i: int | None) -> float:
+    k, s = row(ix, f"{sc}__kelly"), row(ix, f"{sc}__slotine_li")
+    a, b = vec(k, "rms_error")[:2], vec(s, "rms_error")[:2]
+    if i is None:
+        return float(np.sqrt(np.sum(a**2)) / np.sqrt(np.sum(b**2)))
+    return float(a[i] / b[i])
+
+
+@quantity("C5a_rms_ratio")
+def _c5a(ix: Index, st: dict) -> float:
+    return _motor_ratio(ix, "xy-exp-rigid-diagonal", None)
+
+
+@quantity("C5a_fluct_ratio")
+def _c5a2(ix: Index, st: dict) -> float:
+    sc = "xy-exp-rigid-diagonal"
+    return rel_fluct(row(ix, f"{sc}__slotine_li")) / rel_fluct(row(ix, f"{sc}__kelly"))
+
+
+@quantity("C5b_y_ratio")
+def _c5b(ix: Index, st: dict) -> float:
+    return _motor_ratio(ix, "xy-exp-rigid-circle", 1)
+
+
+@quantity("C5b_y_vs_x")
+def _c5b2(ix: Index, st: dict) -> float:
+    sc = "xy-exp-rigid-circle"
+    return _motor_ratio(ix, sc, 1) / _motor_ratio(ix, sc, 0)
+
+
+@quantity("C5c_limit_diff")
+def _c5c(ix: Index, st: dict) -> float:
+    ch = st.get("chattering-limit")
+    if not ch:
+        raise Missing("chattering study not run")
+    k, s = ch["flex/kelly"]["limit_hz"], ch["flex/slotine_li"]["limit_hz"]
+    if k is None or s is None:
+        raise Missing("a controller chatters at the lowest ω0 tried")
+    return float(k - s)
+
+
+@quantity("C5c_x_ratio")
+def _c5c2(ix: Index, st: dict) -> float:
+    return _motor_ratio(ix, "xy-exp-flex-diagonal", 0)
+
+
+@quantity("C5d_y_ratio_diag")
+def _c5d(ix: Index, st: dict) -> float:
+    return _motor_ratio(ix, "xy-exp-rigid-diagonal-25", 1)
+
+
+@quantity("C5d_y_ratio_circ")
+def _c5d2(ix: Index, st: dict) -> float:
+    return _motor_ratio(ix, "xy-exp-rigid-circle-25", 1)
+
+
+@quantity("C5d_fluct_ratio")
+def _c5d3(ix: Index, st: dict) -> float:
+    sc = "xy-exp-rigid-diagonal-25"
+    return rel_fluct(row(ix, f"{sc}__kelly")) / rel_fluct(row(ix, f"{sc}__slotine_li"))

@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from bench.config import validate
-from bench.errors import ConfigError
+from bench.errors import AdaptiveBenchError, ConfigError
 from bench.gains import make_gains
 from bench.observers import FilteredDifference, KalmanGain, KalmanObserver
 from bench.robots import get_robot
@@ -214,7 +214,17 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
                 )
             QH[k], QDH[k] = qh, qdh
             TH[k] = x[:p]
-            tau, xdot = ctrl.law(t_all[k + a], qh, qdh, qddh, Rq[k + a], Rqd[k + a], Rqdd[k + a], x)
+            try:
+                tau, xdot = ctrl.law(
+                    t_all[k + a], qh, qdh, qddh, Rq[k + a], Rqd[k + a], Rqdd[k + a], x
+                )
+            except (AdaptiveBenchError, np.linalg.LinAlgError, FloatingPointError) as exc:
+                # a law that cannot be evaluated (e.g. a singular estimated inertia) ends the
+                # run like a divergence: recorded with time and reason, never raised
+                diverged = {"time": float(t_all[k]), "reason": f"controller failed: {exc}"}
+                k_end = k + 1
+                U[k] = u_prev
+                break
             x = x + ts * xdot
             u_prev = line.push(tau)
             U[k] = u_prev

@@ -8,8 +8,9 @@ Definitions (report order of coordinates, SI units, error e = desired − actual
 - ``rms_effort``: RMS of each controller output;
 - ``J_e``: :math:`\\sum_{t_i \\ge 2\\,s} e_i^T W e_i` with W = I (appendix G), in the report's
   error coordinates;
-- ``chatter``: share of the power of the control increment Δu above ``chatter_cutoff`` Hz,
-  per axis (see :func:`chattering_index`).
+- ``chatter``: share of the power of the control signal above :data:`CHATTER_CUTOFF` Hz over
+  t ≥ 1 s, per axis (see :func:`chattering_index`); a run *chatters* when it exceeds
+  :data:`CHATTER_LEVEL` on some axis.
 """
 
 from __future__ import annotations
@@ -22,8 +23,11 @@ import numpy as np
 
 from bench.harness import Episode
 
-#: default cut-off of the chattering index [Hz]
+#: default cut-off of the chattering index [Hz] (paths are 1 Hz; 20 Hz is far above them and
+#: well below the 62.5 Hz Nyquist rate of 8 ms sampling)
 CHATTER_CUTOFF = 20.0
+#: chattering threshold on the index: 2 % of the input power above the cut-off
+CHATTER_LEVEL = 0.02
 
 
 def _clean(a: np.ndarray) -> list[float | None]:
@@ -96,7 +100,8 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
 
     after1 = t >= 1.0
     last = t >= (t[-1] - 1.0) if len(t) else t
-    je = float(np.sum(e[t >= 2.0] ** 2)) if len(t) and t[-1] >= 2.0 else None
+    n = ep.q.shape[1]  # J_e on the controlled axes (motor axes in chapter 5), W = I
+    je = float(np.sum(e[t >= 2.0, :n] ** 2)) if len(t) and t[-1] >= 2.0 else None
     dv = ep.diverged
     return Metrics(
         scenario=scenario,
@@ -117,7 +122,7 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
                            else np.full(th.shape[1], np.nan)),
         rms_effort=_clean(rms(u)),
         J_e=je,
-        chatter=_clean(chattering_index(u, ts)),
+        chatter=_clean(chattering_index(u[t >= 1.0], ts)),
         diverged=dv is not None,
         diverged_at=None if dv is None else dv["time"],
         diverged_reason=None if dv is None else dv["reason"],

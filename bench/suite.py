@@ -125,6 +125,7 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
     from bench.figures import make_figures
     from bench.report import write_report
     from bench.report_text import metrics_table
+    import bench.tune  # noqa: F401  (registers its studies)
     from bench.studies import run_studies
 
     folder = Path(out)

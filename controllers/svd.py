@@ -18,7 +18,11 @@ never exceeds the error itself, whatever :math:`\\sigma_i`; truncation bounds th
 :math:`\\epsilon_{\\mathrm{rel}}` is ``Gains.svd_threshold``, :math:`\\epsilon_{\\mathrm{abs}}` is
 ``Gains.extra["svd_atol"]`` (default 0). The singular values carry the units of the columns of
 :math:`\\Xi` (N, N m per unit of each parameter), so both thresholds depend on the parameter
-units.
+units. An absolute floor matters when :math:`b` is inconsistent with :math:`\\Xi` near rest
+(:math:`\\sigma_{\\max} \\to 0`), e.g. with the acceleration of the previous control period
+(MuJoCo's ``qacc`` after ``mj_step``): on the RT-robot's §3.2 run at 1 kHz the estimates wander
+by up to 100 % with :math:`\\epsilon_{\\mathrm{abs}} = 0` and stay within 4 % with
+:math:`\\epsilon_{\\mathrm{abs}} = 3` (tests/test_tar_controllers.py).
 """
 
 from __future__ import annotations

@@ -75,7 +75,8 @@ def test_exact_parameters_track_section_3_2(name: str) -> None:
 
 @pytest.mark.parametrize("name", ("aid", *SVD))
 def test_missing_acceleration_is_an_error(name: str) -> None:
-    (q, qd, qdd), x = rt_reference(0.3), make(name).initial_state(*rt_reference(0.3)[:2] * 2)
+    q, qd, qdd = rt_reference(0.3)
+    x = make(name).initial_state(q, qd, q, qd)
     with pytest.raises(ControllerError, match="acceleration"):
         make(name).law(0.3, q, qd, None, q, qd, qdd, x)
     tau, xdot = make(name, adapt=False).law(0.3, q, qd, None, q, qd, qdd, x)
@@ -151,6 +152,21 @@ def test_svd_estimation_error_never_grows(name: str) -> None:
     err = np.linalg.norm(out["x"][:, :3] - RT_THETA, axis=1)
     assert np.max(np.diff(err)) <= 1e-12 * err[0]
     assert err[-1] < 0.03 * err[0]  # measured 0.0126 (null-space part decays slowly)
+
+
+@pytest.mark.parametrize("name", SVD)
+def test_absolute_floor_tames_a_delayed_acceleration(name: str) -> None:
+    # q̈ one period old (MuJoCo's qacc after mj_step): b = Ξ(p − p̂) + H Δq̈. At the rests of
+    # §3.2 (t = 1, 2, 3 s) σ_max(Ξ) ~ 1e-3, so a relative threshold alone inverts the mismatch.
+    q0, qd0 = rt_reference(0.0)[:2]
+    worst = {}
+    for atol in (0.0, 3.0):
+        c = make(name, TH0, extra={"svd_atol": atol})
+        out = sim(c, rt_reference, 4.0, DT, q0, qd0, sampled=True, delayed_acc=True)
+        rel = np.abs(out["x"][:, :3] - RT_THETA) / RT_THETA
+        worst[atol] = np.max(rel[out["t"] >= 2.0])
+    assert worst[0.0] > 0.3  # measured 0.74–1.0
+    assert worst[3.0] < 0.06  # measured 0.032–0.040
 
 
 def test_svd_too_large_step_grows_the_error() -> None:
