@@ -334,3 +334,69 @@ def _c5d2(ix: Index, st: dict) -> float:
 def _c5d3(ix: Index, st: dict) -> float:
     sc = "xy-exp-rigid-diagonal-25"
     return rel_fluct(row(ix, f"{sc}__kelly")) / rel_fluct(row(ix, f"{sc}__slotine_li"))
+
+
+# --- Tar's claims ---------------------------------------------------------------------------
+def _t1(st: dict, orth: str, svd: str) -> float:
+    s = st.get("T1-convergence")
+    if not s:
+        raise Missing("T1 study not run")
+    a, b = s[orth]["t_conv"], s[svd]["t_conv"]
+    if a is None or b is None:
+        raise Missing(f"{orth if a is None else svd} never converged")
+    return a / b if b > 0 else math.inf
+
+
+@quantity("T1_speedup_sl")
+def _t1a(ix: Index, st: dict) -> float:
+    return _t1(st, "slotine_li", "slotine_li_svd")
+
+
+@quantity("T1_speedup_aid")
+def _t1b(ix: Index, st: dict) -> float:
+    return _t1(st, "aid", "aid_svd")
+
+
+def _t2(st: dict, c: str) -> float:
+    s = st.get("T2-identity", {}).get(c)
+    if not s or s["rel_residual"] is None:
+        raise Missing(f"T2 not measured for {c}")
+    return float(s["rel_residual"])
+
+
+@quantity("T2_residual_sl")
+def _t2a(ix: Index, st: dict) -> float:
+    return _t2(st, "slotine_li")
+
+
+@quantity("T2_residual_svd")
+def _t2b(ix: Index, st: dict) -> float:
+    return _t2(st, "slotine_li_svd")
+
+
+@quantity("T3_ratio")
+def _t3a(ix: Index, st: dict) -> float:
+    a = row(ix, "rt-disturbance__slotine_li_int")
+    b = row(ix, "rt-disturbance__slotine_li")
+    return total(a, "rms_error_after_1s") / total(b, "rms_error_after_1s")
+
+
+@quantity("T3_plain_error")
+def _t3b(ix: Index, st: dict) -> float:
+    return total(row(ix, "rt-disturbance__slotine_li"), "rms_error_after_1s")
+
+
+@quantity("T4_min_degradation")
+def _t4(ix: Index, st: dict) -> float:
+    # over the adaptive controllers that track the equivalent model (total RMS < 5 cm/rad); a
+    # run that diverges with motor + friction counts as an infinite degradation
+    ratios = []
+    for c in ("kelly", "slotine_li", "aid", "aid_svd", "slotine_li_svd", "slotine_li_int",
+              "slotine_li_int_svd"):
+        e, f = ix.get(f"rt-equivalent__{c}"), ix.get(f"rt-motor-friction__{c}")
+        if e is None or f is None or e["diverged"] or total(e, "rms_error") > 0.05:
+            continue
+        ratios.append(math.inf if f["diverged"] else total(f, "rms_error") / total(e, "rms_error"))
+    if not ratios:
+        raise Missing("no controller ran both scenarios")
+    return float(min(ratios))

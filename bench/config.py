@@ -64,6 +64,10 @@ SCHEMA: dict[str, Key] = {
     "adapt": Key("bool", True, doc="adaptation on"),
     "svd_gamma": Key("float", 50.0, 0.0, 1e6, doc="SVD tuning gain γ [1/s]"),
     "svd_threshold": Key("float", 1e-3, 0.0, 1.0, doc="SVD relative truncation threshold [-]"),
+    "svd_atol": Key("float", 0.0, 0.0, 1e9,
+                    doc="SVD absolute truncation: singular values below it are not inverted"),
+    "aid_q": Key("float", 1.0, 1e-9, 1e9, doc="AID Lyapunov weight Q = aid_q I [-]"),
+    "ki_lambda": Key("float", None, 1e-6, 1e4, doc="pole of Tar's integrating metric S [1/s]"),
     "weight_ee": Key("float", 0.0, 0.0, 1.0, doc="feedback weight W_e of the end effector [-]"),
     # sensing, timing, observer
     "observer": Key(
@@ -83,6 +87,8 @@ SCHEMA: dict[str, Key] = {
     # unmodelled XY-table effects (chapter 5)
     "motor_dynamics": Key("bool", False, doc="DC-motor/amplifier dynamics on the XY-table"),
     "harmonic_friction": Key("float", 0.0, 0.0, 1.0, doc="harmonic friction amplitude [-]"),
+    "disturbance": Key("floats", None, -1e6, 1e6,
+                       doc="constant external generalised force per axis [N, N m] (unmodelled)"),
     # bookkeeping
     "divergence_bound": Key("float", None, 1e-9, 1e9, doc="|error| that ends a run [m or rad]"),
     "seed": Key("int", 0, 0, 2**31 - 1, doc="random seed (noise)"),

@@ -57,4 +57,6 @@ def make_gains(cfg: dict[str, Any], robot: Any, model: RegressorModel) -> Gains:
         H0=H0,
         svd_gamma=float(cfg["svd_gamma"]),
         svd_threshold=float(cfg["svd_threshold"]),
+        extra={k: float(v) for k, v in (("svd_atol", cfg["svd_atol"]), ("aid_Q", cfg["aid_q"]),
+                                        ("ki_lambda", cfg["ki_lambda"])) if v is not None},
     )

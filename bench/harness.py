@@ -176,6 +176,8 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
     t_all = np.arange(N + a) * ts
     Rq, Rqd, Rqdd = robot.reference(cfg, t_all)
     plant.reset(d, Rq[0], Rqd[0])
+    if cfg["disturbance"] is not None:
+        plant.disturb(d, np.broadcast_to(np.asarray(cfg["disturbance"], dtype=float), (n,)))
     q0, qd0, _ = plant.read(d)
     x = ctrl.initial_state(q0.copy(), qd0.copy(), Rq[a], Rqd[a])
     if sensing.obs is not None:

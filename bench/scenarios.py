@@ -115,8 +115,11 @@ def get_scenario(name: str) -> Scenario:
 # The report's chapter-3 simulations are continuous-time (AT-Matlab). They are sampled here at
 # 1 ms = the physics step, the closest to continuous time; `rt-equivalent-8ms` shows what the
 # harness default of 8 ms does to the same loop.
+# SVD tunings: the measured q̈ is one physics step old, and near the rests of the path (t = 1,
+# 2, 3 s) σ_max(Ξ) ~ 1e-3 amplifies that lag; singular values below 3 are not inverted
+# (measured: estimates then stay within 4 %; see controllers/svd.py).
 _RT = {"robot": "rt_robot", "trajectory": "rt_pick_place", "duration": 3.0,
-       "control_period": 0.001}
+       "control_period": 0.001, "svd_atol": 3.0}
 
 scenario("rt-equivalent", "91.044 §3.4.1", ("3.6", "3.7", "3.8", "3.9", "3.10"),
          "RT robot, plant = controller model, λ = 25, 0 % initial estimates",
@@ -131,6 +134,15 @@ scenario("rt-motor-friction", "91.044 §3.4.3", ("3.16", "3.17", "3.18", "3.19",
 scenario("rt-equivalent-8ms", "91.044 §3.4.1 at T_s = 8 ms", (),
          "rt-equivalent sampled at the harness default 8 ms (not in the report)",
          **{**_RT, "control_period": 0.008}, variant="equivalent", **{"lambda": 25.0})
+
+# Tar §4.5.2: a constant force/torque no controller models, for the integrating-feedback claim
+# (T3). Chosen: F = 20 N, M = 10 N m, about a third of the RMS effort of rt-equivalent (65 N,
+# 61 N m), large enough to leave a visible steady error with proportional feedback. Exact
+# initial estimates, adaptation off: the disturbance is the only model error.
+scenario("rt-disturbance", "Tar §4.5.2", (),
+         "rt-equivalent with a constant unmodelled disturbance (F, M) = (20 N, 10 N m)",
+         **{**_RT, "duration": 4.0}, variant="equivalent", disturbance=[20.0, 10.0],
+         theta0_fraction=1.0, adapt=False, **{"lambda": 25.0})
 
 # --- appendix B sweeps --------------------------------------------------------------------
 sweep("B1-lambda", "rt-equivalent", "lambda", (10.0, 25.0, 50.0), ("kelly",),
@@ -200,3 +212,9 @@ for _path, _figs in (("diagonal", ("H.1", "H.2", "H.3", "H.4", "H.5", "H.6")),
 sweep("G1-lambda", "xy-exp-rigid-diagonal", "lambda", (10.0, 20.0), ("kelly",), ("G.1", "G.2"))
 sweep("E3-lambda", "xy-exp-rigid-circle", "lambda", (5.0, 10.0, 20.0), ("kelly",),
       ("E.3", "E.4"))
+
+# --- Tar's SVD tuning: gain and truncation sweeps (seed 000 §4.4-4.5) ---------------------
+sweep("T-svd-gamma", "rt-equivalent", "svd_gamma", (10.0, 50.0, 200.0),
+      ("slotine_li_svd", "aid_svd"), (), theta0_fraction=0.5)
+sweep("T-svd-threshold", "rt-equivalent", "svd_threshold", (1e-4, 1e-3, 1e-2),
+      ("slotine_li_svd", "aid_svd"), (), theta0_fraction=0.5)

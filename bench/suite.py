@@ -125,6 +125,7 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
     from bench.figures import make_figures
     from bench.report import write_report
     from bench.report_text import metrics_table
+    import bench.tar_studies  # noqa: F401  (registers its studies)
     import bench.tune  # noqa: F401  (registers its studies)
     from bench.studies import run_studies
 
@@ -134,6 +135,8 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
     n_cached = sum(r.pop("cached", False) for r in rows)
     write_metrics(folder, rows)
     studies = run_studies(folder, jobs, quiet, only)
+    studies["T3-T4"] = bench.tar_studies.t3_t4_table(rows)
+    write_json(folder / "studies.json", studies)
     figs = make_figures(folder, rows, quiet)
     claims = evaluate_claims(rows, studies)
     write_json(folder / "claims.json", claims)

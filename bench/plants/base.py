@@ -92,6 +92,10 @@ class Plant(ABC):
     def write(self, d: mujoco.MjData, u: Array) -> None:
         """Apply the controller output ``u`` (controller coordinates) as ``d.ctrl``."""
 
+    def disturb(self, d: mujoco.MjData, f: Array) -> None:
+        """Apply a constant external generalised force ``f`` (controller coordinates)."""
+        raise NotImplementedError(f"{self.robot} has no disturbance input")
+
     def positions(self, d: mujoco.MjData) -> Array:
         """Positions seen by the encoders (controller coordinates); default: true q."""
         return self.read(d)[0]

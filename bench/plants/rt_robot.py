@@ -47,6 +47,9 @@ class RTRobotPlant(Plant):
     def read(self, d: mujoco.MjData) -> tuple[Array, Array, Array]:
         return d.qpos[self._qi], d.qvel[self._vi], d.qacc[self._vi]
 
+    def disturb(self, d: mujoco.MjData, f: Array) -> None:
+        d.qfrc_applied[self._vi] = f  # constant external (F, M), report order
+
     def write(self, d: mujoco.MjData, u: Array) -> None:
         d.ctrl[:] = u  # actuators are declared in report order (F, M)
 

@@ -1,0 +1,131 @@
+"""Studies for Tar's claims T1–T4 (seed 000, §4.5–4.6), run by ``make bench``.
+
+- T1: time to convergence of the estimates, SVD ("non-orthodox") tuning vs the orthodox
+  Lyapunov rule, on ``rt-equivalent`` from 50 % initial estimates (AID needs an invertible
+  Ĥ from the start). *Converged* at the first time after which max_i |θ̂_i − θ_i|/θ_i stays
+  below 5 % to the end of the run.
+- T2: along closed-loop runs at 1 ms, d/dt(½ rᵀHr) (finite differences) against
+  −rᵀK_D r − rᵀYp̃ (eq. 4.5.10); reported as the RMS residual relative to the RMS of the
+  right-hand side.
+- T3: mean |e| over the last second of ``rt-disturbance`` with and without integrating
+  feedback.
+- T4: RMS error ratio ``rt-motor-friction`` / ``rt-equivalent`` per controller, and the RMS
+  motor errors on the experiment scenarios (from the main runs).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bench.results import load_run
+from bench.studies import study
+from bench.suite import Job, run_jobs
+
+CONV_TOL = 0.05
+T1_PAIRS = (("slotine_li", "slotine_li_svd"), ("aid", "aid_svd"))
+
+
+def convergence_time(t: np.ndarray, theta: np.ndarray, theta_true: np.ndarray,
+                     tol: float = CONV_TOL) -> float | None:
+    """First time after which max_i |θ̂_i − θ_i|/|θ_i| stays below ``tol`` (None: never)."""
+    err = np.max(np.abs(theta - theta_true) / np.abs(theta_true), axis=1)
+    bad = np.nonzero(err >= tol)[0]
+    if len(bad) == 0:
+        return float(t[0])
+    if bad[-1] == len(t) - 1:
+        return None
+    return float(t[bad[-1] + 1])
+
+
+@study("T1-convergence", "tar")
+def t1_study(folder: Path, jobs: int, quiet: bool) -> dict[str, Any]:
+    """Convergence times of the estimates, orthodox vs SVD tuning."""
+    ctrls = [c for pair in T1_PAIRS for c in pair]
+    js = [Job(f"T1__rt-equivalent__{c}", "rt-equivalent", c, {"theta0_fraction": 0.5},
+              c, "T1") for c in ctrls]
+    rows = run_jobs(js, folder, jobs, quiet)
+    out: dict[str, Any] = {}
+    lines = [f"T1: time to |θ̂ − θ|/θ < {CONV_TOL:g} for good (rt-equivalent, 50 % start)"]
+    for c, r in zip(ctrls, rows, strict=True):
+        d = load_run(folder / "runs" / f"T1__rt-equivalent__{c}.npz")
+        tc = None if r["diverged"] else convergence_time(d["t"], d["theta"], d["theta_true"])
+        out[c] = {"t_conv": tc, "diverged": r["diverged"], "rms_error": r["rms_error"]}
+        lines.append(f"  {c:18s} t_conv = {tc if tc is not None else 'never'}"
+                     f"{' (diverged)' if r['diverged'] else ''}")
+    out["table"] = "\n".join(lines)
+    return out
+
+
+@study("T2-identity", "tar")
+def t2_study(folder: Path, jobs: int, quiet: bool) -> dict[str, Any]:
+    """The identity (4.5.10) along runs of the Slotine-Li family."""
+    import controllers  # noqa: F401
+    from bench.harness import make_controller
+    from bench.robots import get_robot
+    from bench.scenarios import get_scenario
+    from controllers.diagnostics import T2_CONTROLLERS, t2_residual, t2_sides
+
+    out: dict[str, Any] = {}
+    lines = ["T2: RMS(dW/dt − rhs) / RMS(rhs) along rt-equivalent (1 ms, 50 % start)"]
+    js = [Job(f"T2__rt-equivalent__{c}", "rt-equivalent", c, {"theta0_fraction": 0.5}, c, "T2")
+          for c in T2_CONTROLLERS]
+    rows = run_jobs(js, folder, jobs, quiet)
+    for c, r in zip(T2_CONTROLLERS, rows, strict=True):
+        if r["diverged"]:
+            out[c] = {"rel_residual": None}
+            continue
+        d = load_run(folder / "runs" / f"T2__rt-equivalent__{c}.npz")
+        cfg = get_scenario("rt-equivalent").effective({"theta0_fraction": 0.5}, c)
+        ctrl = make_controller(c, cfg)
+        robot = get_robot("rt_robot")
+        rq, rqd, rqdd = robot.reference(cfg, d["t"])
+        th_true = robot.theta_true(cfg)
+        x = ctrl.initial_state(d["q"][0], d["qd"][0], rq[0], rqd[0])
+        W, rhs = np.zeros(len(d["t"])), np.zeros(len(d["t"]))
+        ts = cfg["control_period"]
+        for k in range(len(d["t"])):
+            W[k], rhs[k] = t2_sides(ctrl, th_true, d["q"][k], d["qd"][k], rq[k], rqd[k],
+                                    rqdd[k], x)
+            # replay the controller state (the stored θ̂ and the extra states)
+            _, xd = ctrl.law(d["t"][k], d["q"][k], d["qd"][k], None if not ctrl.needs_acceleration
+                             else np.zeros(2), rq[k], rqd[k], rqdd[k], x)
+            x = x + ts * xd
+            x[: ctrl.p] = d["theta"][min(k + 1, len(d["t"]) - 1)]
+        _, res = t2_residual(d["t"], W, rhs)
+        sl = slice(5, -5)
+        rel = float(np.sqrt(np.mean(res[sl] ** 2)) / np.sqrt(np.mean(rhs[sl] ** 2)))
+        out[c] = {"rel_residual": rel}
+        lines.append(f"  {c:18s} relative residual = {rel:.3g}")
+    out["table"] = "\n".join(lines)
+    return out
+
+
+def t3_t4_table(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """T3 and T4 from the main runs (no extra simulation)."""
+    ix = {r["run_id"]: r for r in rows}
+    out: dict[str, Any] = {"T3": {}, "T4": {}}
+    lines = ["T3: RMS error over t ≥ 1 s under the constant disturbance (rt-disturbance)"]
+    for rid, r in ix.items():
+        if rid.startswith("rt-disturbance__"):
+            v = None if r["diverged"] else float(np.sqrt(np.sum(np.array(r["rms_error_after_1s"]) ** 2)))
+            out["T3"][r["controller"]] = v
+            lines.append(f"  {r['controller']:18s} {v}")
+    lines.append("T4: RMS error ratio rt-motor-friction / rt-equivalent, and experiments")
+    for rid, r in ix.items():
+        if rid.startswith("rt-equivalent__"):
+            c = r["controller"]
+            f = ix.get(f"rt-motor-friction__{c}")
+            ok = f is not None and not f["diverged"] and not r["diverged"]
+            ratio = (float(np.linalg.norm(f["rms_error"]) / np.linalg.norm(r["rms_error"]))
+                     if ok else None)
+            exp = {sc: (None if ix[f"{sc}__{c}"]["diverged"] else ix[f"{sc}__{c}"]["rms_error"][:2])
+                   for sc in ("xy-exp-rigid-diagonal", "xy-exp-flex-circle")
+                   if f"{sc}__{c}" in ix}
+            out["T4"][c] = {"ratio": ratio, "experiments": exp}
+            lines.append(f"  {c:18s} ratio {ratio if ratio is None else format(ratio, '.3g')}; "
+                         + "; ".join(f"{k}: {v}" for k, v in exp.items()))
+    out["table"] = "\n".join(lines)
+    return out
