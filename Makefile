@@ -20,7 +20,7 @@ bench: $(STAMP)
 	$(BIN)/python -m bench bench --jobs $(JOBS) --out $(OUT)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -q
 
 perf: $(STAMP)
 	$(BIN)/python -m bench perf

@@ -21,7 +21,7 @@ Index = dict[str, dict[str, Any]]
 QUANTITIES: dict[str, Callable[[Index, dict[str, Any]], float]] = {}
 
 
-class Missing(Exception):  # noqa: N818
+class Missing(Exception):
     """A quantity cannot be measured (run absent or diverged)."""
 
 

@@ -8,12 +8,12 @@ from controllers.errors import AdaptiveBenchError, ControllerError
 
 __all__ = [
     "AdaptiveBenchError",
-    "ControllerError",
     "ConfigError",
-    "UnknownNameError",
+    "ControllerError",
     "OutOfRangeError",
-    "TimingError",
     "RenderError",
+    "TimingError",
+    "UnknownNameError",
 ]
 
 

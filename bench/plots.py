@@ -15,10 +15,10 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from bench.results import atomic_write_bytes, load_run  # noqa: E402
+from bench.results import atomic_write_bytes, load_run
 
 #: controller -> (line style, colour)
 STYLE = {
@@ -153,7 +153,7 @@ def show_command(args: Any) -> int:
 def desired_xy_figure(t: np.ndarray, q: np.ndarray, ax: Any = None) -> Any:
     """Fig. 3.4: the RT robot's desired path in the plane, x = r cos φ, y = r sin φ [m]."""
     if ax is None:
-        fig, ax = plt.subplots(figsize=(4.5, 4.5))
+        _, ax = plt.subplots(figsize=(4.5, 4.5))
     ax.plot(q[:, 0] * np.cos(q[:, 1]), q[:, 0] * np.sin(q[:, 1]), "k-")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

@@ -27,6 +27,10 @@ def _chapter(name: str) -> str:
     return chapter_of(name)
 
 
+def _holds(h: bool | None) -> str:
+    return "n/a" if h is None else "holds" if h else "fails"
+
+
 def _row_md(r: dict[str, Any]) -> str:
     c = r["coords"]
     rms = ", ".join(f"{n}={_fmt(v)}" for n, v in zip(c, r["rms_error"], strict=False))
@@ -48,9 +52,8 @@ def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
            "Errors are desired − actual in SI units; estimates carry the physical sign.", "",
            "## Claims", "", "| id | source | claim | verdict | measured |", "|---|---|---|---|---|"]
     for cl in claims:
-        meas = "<br>".join(
-            f"{c['text']}: **{c['value']:.4g}** ({'holds' if c['holds'] else 'fails' if c['holds'] is False else 'n/a'})"
-            for c in cl["checks"])
+        meas = "<br>".join(f"{c['text']}: **{c['value']:.4g}** ({_holds(c['holds'])})"
+                           for c in cl["checks"])
         out.append(f"| {cl['id']} | {cl['source']} | {cl['wording']} | **{cl['verdict']}** | {meas} |")
     by_sc: dict[str, list[dict[str, Any]]] = {}
     for r in rows:

@@ -121,12 +121,12 @@ def run_jobs(jobs: list[Job], out: Path, n_jobs: int = 1, quiet: bool = False) -
 def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
               only: list[str] | None = None) -> int:
     """Run the benchmark, write metrics, figures, claims and the report; print a summary."""
+    import bench.tar_studies
+    import bench.tune
     from bench.claims import evaluate_claims, format_claims
     from bench.figures import make_figures
     from bench.report import write_report
     from bench.report_text import metrics_table
-    import bench.tar_studies  # noqa: F401  (registers its studies)
-    import bench.tune  # noqa: F401  (registers its studies)
     from bench.studies import run_studies
 
     folder = Path(out)

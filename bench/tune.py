@@ -57,7 +57,6 @@ def format_tune(res: dict[str, Any]) -> str:
 def tune_command(args: Any) -> int:
     """CLI entry of ``python -m bench tune``."""
     import controllers
-
     from bench.__main__ import _overrides
     from bench.config import SCHEMA
 

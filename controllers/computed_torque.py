@@ -22,7 +22,7 @@ class ComputedTorque(Controller):
 
     adaptive = False
 
-    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
         a = ref_qdd + self.kv * (ref_qd - qd) + self.kp * (ref_q - q)
         tau = self.model.Y(q, qd, qd, a) @ x[: self.p]
         return tau, np.zeros_like(x)

@@ -38,7 +38,7 @@ class Kelly(Controller):
         # w(0) = q̇e(0) gives v(0) = 0.
         return np.concatenate([self.theta0, ref_qd - qd])
 
-    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
         g, kv, kp = self.gains, self.kv, self.kp
         theta, w = x[: self.p], x[self.p :]
         qe, qde = ref_q - q, ref_qd - qd

@@ -23,6 +23,6 @@ class PD(Controller):
 
     adaptive = False
 
-    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
         tau = self.gains.H0 @ (self.kv * (ref_qd - qd) + self.kp * (ref_q - q))
         return tau, np.zeros_like(x)

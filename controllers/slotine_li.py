@@ -18,7 +18,7 @@ from controllers.registry import register
 class SlotineLi(Controller):
     """Adaptive Slotine-Li controller with the orthodox (Lyapunov) tuning rule."""
 
-    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):  # noqa: D102
+    def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
         g, Lam, kd = self.gains, self.Lam, self.kd
         qe, qde = ref_q - q, ref_qd - qd
         qdr = ref_qd + Lam * qe

@@ -74,6 +74,7 @@ class Plant(ABC):
 
     def update(self, d: mujoco.MjData) -> None:
         """Refresh state-dependent model parameters (e.g. position-dependent friction)."""
+        return None
 
     @property
     def n(self) -> int:
