@@ -128,9 +128,7 @@ def _egl_error(exc: BaseException) -> RenderError:
     cause = " ".join(str(exc).split())
     if len(cause) > 160:
         cause = cause[:157] + "..."
-    return RenderError(
-        f"EGL could not be initialised ({type(exc).__name__}: {cause}); {EGL_FIX_HINT}"
-    )
+    return RenderError(f"EGL could not be initialised ({type(exc).__name__}: {cause}); {EGL_FIX_HINT}")
 
 
 def _mujoco() -> ModuleType:
@@ -434,9 +432,7 @@ def _episode(
     if act is not None:
         act = np.asarray(act, dtype=np.float64)
         if act.shape != (len(qpos), model.na):
-            raise ConfigError(
-                f"{name}: act must have shape ({len(qpos)}, {model.na}), got {act.shape}"
-            )
+            raise ConfigError(f"{name}: act must have shape ({len(qpos)}, {model.na}), got {act.shape}")
     finite = np.all(np.isfinite(qpos), axis=1)
     if act is not None:
         finite &= np.all(np.isfinite(act), axis=1)
@@ -446,9 +442,7 @@ def _episode(
     return _Episode(qpos[:n], times[:n], None if act is None else act[:n], label)
 
 
-def _set_state(
-    mujoco: ModuleType, model: mujoco.MjModel, data: mujoco.MjData, ep: _Episode, i: int
-) -> None:
+def _set_state(mujoco: ModuleType, model: mujoco.MjModel, data: mujoco.MjData, ep: _Episode, i: int) -> None:
     """Put sample ``i`` of ``ep`` into ``data`` and compute the derived quantities."""
     data.time = ep.times[i]
     data.qpos[:] = ep.qpos[i]
@@ -533,9 +527,7 @@ def _render(
             keep = _decimate(ep.trace, _SEGMENT_TOL * _extent(ep.trace), _MAX_TRACE_SEGMENTS)
             ep.trace, ep.trace_idx = ep.trace[keep], ep.trace_idx[keep]
 
-    t_frames = frame_times(
-        min(ep.times[0] for ep in episodes), max(ep.times[-1] for ep in episodes), fps
-    )
+    t_frames = frame_times(min(ep.times[0] for ep in episodes), max(ep.times[-1] for ep in episodes), fps)
     indices = [nearest_indices(ep.times, t_frames) for ep in episodes]
     n_frames = len(t_frames)
     lw = max(1.0, 2.5 * height / 480) if line_width is None else float(line_width)
