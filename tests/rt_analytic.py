@@ -27,6 +27,7 @@ controller's continuous-time ``law`` inside the ODE right-hand side.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
 import numpy as np
@@ -128,7 +129,7 @@ def integrate(f: Callable[[float, Array], Array], x0: Array, t_eval: Array,
     edges = [t_eval[0], *[b for b in breaks if t_eval[0] < b < t_eval[-1]], t_eval[-1]]
     out = np.empty((len(t_eval), len(x0)))
     x = np.asarray(x0, dtype=float)
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         last = b == edges[-1]
         sel = (t_eval >= a) & ((t_eval <= b) if last else (t_eval < b))
         sol = solve_ivp(f, (a, b), x, method="DOP853", t_eval=t_eval[sel], rtol=rtol,
