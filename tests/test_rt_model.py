@@ -145,24 +145,24 @@ def test_open_loop_euler_is_first_order(rigid_reference):
     """Default integrator (semi-implicit Euler, 1 ms) vs solve_ivp of 3.1–3.2 under F(t), M(t).
 
     Input sampled at the start of each step (what a zero-order hold does). The global error of
-    semi-implicit Euler is O(dt): measured max |Δx| at 1 ms ≈ 1.4e-3 (r [m]), 4e-4 (φ), 1.4e-3
-    (ṙ), 1.0e-3 (φ̇) on a trajectory with |r| ≤ 1.6 m, |ṙ| ≤ 1.5 m/s; halving dt halves it
-    (measured ratio 0.500). Bounds: 3× the measured error, ratio within ±10 % of 1/2.
+    semi-implicit Euler is O(dt): measured max |Δx| at 1 ms = 1.5e-3 (r [m]), 7.1e-4 (φ [rad]),
+    1.7e-3 (ṙ), 1.5e-3 (φ̇) on a trajectory with |r| ≤ 2 m, |ṙ| ≤ 1.2 m/s, |φ̇| ≤ 1.5 rad/s;
+    halving dt halves it (measured ratio 0.50). Bounds: 3× the measured error, ratio 1/2 ± 10 %.
     """
     errs = {}
     for dt in (1e-3, 5e-4):
         X = _rollout(_load("scene.xml", dt), X0_RIGID, _force, T_OPEN, 0.01, offset=0.0)
         errs[dt] = np.abs(X - rigid_reference).max(0)
     e1, e2 = errs[1e-3], errs[5e-4]
-    assert np.all(e1 < 3.0 * np.array([1.4e-3, 4e-4, 1.4e-3, 1.0e-3])), e1
+    assert np.all(e1 < 3.0 * np.array([1.5e-3, 7.1e-4, 1.7e-3, 1.5e-3])), e1
     np.testing.assert_allclose(e2 / e1, 0.5, rtol=0.1)
 
 
 def test_open_loop_rk4_converges_to_solve_ivp(rigid_reference):
     """The same model with MuJoCo's RK4 and the input held at the step midpoint: O(dt²).
 
-    This separates the model (exact) from the integrator: measured 2.8e-7 at 1 ms, ratio
-    0.25 at 0.5 ms. Bounds: 1e-6 (3.5×), ratio 1/4 ± 20 %.
+    This separates the model (exact) from the integrator: measured 2.7e-7 at 1 ms, ratio
+    0.25 at 0.5 ms. Bounds: 1e-6 (3.6×), ratio in (0.2, 0.3).
     """
     errs = {}
     for dt in (1e-3, 5e-4):
