@@ -160,7 +160,7 @@ BAD = {
 @pytest.fixture(scope="module")
 def cli_results():
     """Run every CLI case as ``sys.executable -m bench ...``, two at a time (2 cores)."""
-    cases = {**{k: v for k, v in GOOD.items()}, **{k: v[0] for k, v in BAD.items()}}
+    cases = {**GOOD, **{k: v[0] for k, v in BAD.items()}}
     out: dict[str, subprocess.CompletedProcess] = {}
     names = list(cases)
     for i in range(0, len(names), 2):

@@ -4,7 +4,7 @@ The harness at control period = physics step Δt: the law is evaluated at t_k, i
 over one semi-implicit Euler step, the controller state advanced by forward Euler. Every
 discrepancy with the continuous-time loop is therefore O(Δt); the tests below measure it at
 Δt = 1 ms, check that it halves at 0.5 ms, and that the Richardson extrapolation
-2·x(Δt/2) − x(Δt) removes it (agreement to a few µm).
+2·x(Δt/2) − x(Δt) removes it (to a few µm for Kelly, < 0.1 mm for Slotine-Li).
 """
 
 from __future__ import annotations
