@@ -136,16 +136,44 @@ class _Sensing:
 
 
 _HUGE = 1e100
+#: samples between two vectorised divergence checks of the records (a check is exact: it
+#: finds the first diverged sample of the block, so the block size changes no result)
+_CHECK_EVERY = 16
+_RESET_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 
-def _reason(d: mujoco.MjData, x: Array, tau: Array, bad_qacc: int, bound: float) -> str:
-    if not (np.isfinite(d.qpos).all() and np.isfinite(x).all() and np.isfinite(tau).all()):
-        return "non-finite state, estimate or input"
-    if d.warning[bad_qacc].number > 0:
-        return "MuJoCo reported an unstable acceleration (mjWARN_BADQACC)"
-    if abs(d.qpos.sum() + x.sum() + tau.sum()) >= _HUGE:
-        return "state, estimate or input beyond 1e100"
-    return f"tracking error beyond {bound:g} (controller units)"
+def _first_bad(
+    X: Array, TAU: Array, Qb: Array, Rq: Array, k0: int, k1: int, bound: float
+) -> tuple[int, str] | None:
+    r"""First sample k in [k0, k1) whose step diverged, with the reason, or None.
+
+    Sample k diverged when the controller state after its update :math:`x_{k+1}` or its input
+    :math:`\tau_k` is non-finite or beyond 1e100, or when the tracking error
+    :math:`\max_i |q_{d,i}(t_k) - q_i(t_k)|` exceeds ``bound`` (the order of the reasons).
+    ``Qb`` holds the positions :math:`q` of the samples ``k0 .. k1-1``.
+    """
+    if k1 <= k0:
+        return None
+    mag = np.abs(X[k0 + 1 : k1 + 1]).sum(axis=1) + np.abs(TAU[k0:k1]).sum(axis=1)
+    bad_val = ~(mag < _HUGE)  # NaN compares False
+    bad_err = np.abs(Rq[k0:k1] - Qb).max(axis=1) > bound
+    bad = bad_val | bad_err
+    if not bad.any():
+        return None
+    j = int(np.argmax(bad))
+    if bad_val[j]:
+        finite = np.isfinite(X[k0 + j + 1]).all() and np.isfinite(TAU[k0 + j]).all()
+        reason = "state, estimate or input beyond 1e100" if finite else \
+            "non-finite state, estimate or input"
+    else:
+        reason = f"tracking error beyond {bound:g} (controller units)"
+    return k0 + j, reason
+
+
+def _reset_reason(d: mujoco.MjData) -> str:
+    """Which MuJoCo instability warning made it reset the simulation."""
+    names = [w for w in _RESET_WARNINGS if d.warning[getattr(mujoco.mjtWarning, w)].number > 0]
+    return f"MuJoCo reported an unstable state and reset the simulation ({', '.join(names)})"
 
 
 def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
@@ -167,7 +195,7 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
     ctrl = make_controller(controller, cfg)
     plant = robot.plant(cfg)
     m = plant.model
-    d = mujoco.MjData(m)
+    d = plant.data()
     n, p = plant.n, ctrl.p
     N = max(1, round(cfg["duration"] / ts))
     sensing = _Sensing(cfg, robot, ctrl.model, n)
@@ -191,56 +219,83 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
     bound = cfg["divergence_bound"] or robot.divergence_bound(cfg)
     use_acc = cfg["acceleration"]
 
-    # preallocated records
-    Q, QD, QH, QDH, U = (np.zeros((N, n)) for _ in range(5))
-    TH = np.zeros((N, p))
+    # preallocated records; X[k] is the controller state before sample k's update
+    ideal = sensing.obs is None
+    Q, QD, U, TAU = (np.zeros((N, n)) for _ in range(4))
+    QH, QDH = (Q, QD) if ideal else (np.zeros((N, n)), np.zeros((N, n)))
+    X = np.zeros((N + 1, x.size))
+    X[0] = x
     QPOS, QVEL = np.zeros((N, m.nq)), np.zeros((N, m.nv))
     diverged: dict[str, Any] | None = None
     u_prev = np.zeros(n)
-    bad_qacc = mujoco.mjtWarning.mjWARN_BADQACC
+    # a MuJoCo instability (bad qpos/qvel/qacc) resets the simulation: its clock falls behind
+    t_min = [(k + 1) * ts - 0.5 * dt for k in range(N)]
+    acc_engine = use_acc == "engine"
+    law, push, write, step = ctrl.law, line.push, plant.write, mujoco.mj_step
+    update = plant.update if plant.has_update else None
+    direct = plant.direct
+
+    def q_rows(k0: int, k1: int) -> Array:
+        """Recorded positions q of samples k0 .. k1-1."""
+        return Q[k0:k1] if direct is None else QPOS[k0:k1][:, direct[0]]
+    k_checked = 0  # samples [0, k_checked) are known not to have diverged
     k_end = N
     with np.errstate(all="ignore"):
         for k in range(N):
-            q, qd, qdd = plant.read(d)
-            QPOS[k], QVEL[k] = d.qpos, d.qvel
-            Q[k], QD[k] = q, qd
-            if sensing.obs is None:
-                qh, qdh, qddh = q, qd, (qdd if use_acc == "engine" else None)
+            qrow, vrow = QPOS[k], QVEL[k]
+            qrow[:], vrow[:] = d.qpos, d.qvel
+            if direct is None:
+                q, qd, qdd = plant.read(d)
+                Q[k], QD[k] = q, qd
+            else:  # views of this sample's records (they never change afterwards)
+                q, qd = qrow[direct[0]], vrow[direct[1]]
+                qdd = d.qacc[direct[1]].copy() if acc_engine else None
+            if ideal:
+                qh, qdh, qddh = q, qd, (qdd if acc_engine else None)
             else:
                 y = sensing.sensor.measure(plant.positions(d))
                 # u(n): the input applied over [t_n, t_n+1), known in advance with a delay
                 u_now = line.peek() if delay >= 1 else u_prev
                 qh, qdh = sensing.obs.update(y, u_now)
-                qddh = qdd if use_acc == "engine" else (
+                qddh = qdd if acc_engine else (
                     sensing.obs.acceleration() if use_acc == "observer" else None
                 )
-            QH[k], QDH[k] = qh, qdh
-            TH[k] = x[:p]
+                QH[k], QDH[k] = qh, qdh
             try:
-                tau, xdot = ctrl.law(
-                    t_all[k + a], qh, qdh, qddh, Rq[k + a], Rqd[k + a], Rqdd[k + a], x
-                )
+                tau, xdot = law(t_all[k + a], qh, qdh, qddh, Rq[k + a], Rqd[k + a], Rqdd[k + a], x)
             except (AdaptiveBenchError, np.linalg.LinAlgError, FloatingPointError) as exc:
                 # a law that cannot be evaluated (e.g. a singular estimated inertia) ends the
                 # run like a divergence: recorded with time and reason, never raised
-                diverged = {"time": float(t_all[k]), "reason": f"controller failed: {exc}"}
-                k_end = k + 1
-                U[k] = u_prev
+                hit = _first_bad(X, TAU, q_rows(k_checked, k), Rq, k_checked, k, bound)
+                if hit is None:
+                    hit = (k, f"controller failed: {exc}")
+                    U[k] = u_prev
+                    X[k + 1] = x
+                k_end = hit[0] + 1
+                diverged = {"time": float(t_all[hit[0]]), "reason": hit[1]}
                 break
             x = x + ts * xdot
-            u_prev = line.push(tau)
+            X[k + 1] = x
+            TAU[k] = tau
+            u_prev = tau if delay == 0 else push(tau)
             U[k] = u_prev
-            plant.write(d, u_prev)
-            if plant.has_update:
-                plant.update(d)
-            mujoco.mj_step(m, d, nstep)
-            # one cheap test per sample; the reason is worked out only when it fails
-            if not (abs(d.qpos.sum() + x.sum() + tau.sum()) < _HUGE
-                    and d.warning[bad_qacc].number == 0 and abs(Rq[k] - q).max() <= bound):
-                reason = _reason(d, x, tau, bad_qacc, bound)
-                diverged = {"time": float(t_all[k]), "reason": reason}
-                k_end = k + 1
-                break
+            write(d, u_prev)
+            if update is not None:
+                update(d)
+            step(m, d, nstep)
+            reset = d.time < t_min[k]
+            if reset or k + 1 - k_checked >= _CHECK_EVERY or k + 1 == N:
+                hit = _first_bad(X, TAU, q_rows(k_checked, k + 1), Rq, k_checked, k + 1, bound)
+                if hit is None and reset:
+                    hit = (k, _reset_reason(d))
+                if hit is not None:
+                    k_end = hit[0] + 1
+                    diverged = {"time": float(t_all[hit[0]]), "reason": hit[1]}
+                    break
+                k_checked = k + 1
+    TH = X[:, :p]
+    if direct is not None:
+        Q[:], QD[:] = QPOS[:, direct[0]], QVEL[:, direct[1]]
     sl = slice(0, k_end)
     t = t_all[:N][sl]
     report = plant.report_coords(QPOS[sl], QVEL[sl])
@@ -256,8 +311,8 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
         t=t,
         q=Q[sl],
         qd=QD[sl],
-        q_hat=QH[sl],
-        qd_hat=QDH[sl],
+        q_hat=QH[sl].copy() if ideal else QH[sl],
+        qd_hat=QDH[sl].copy() if ideal else QDH[sl],
         ref_q=Rq[:N][sl],
         ref_qd=Rqd[:N][sl],
         u=U[sl],

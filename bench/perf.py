@@ -24,18 +24,19 @@ from controllers.model import PinocchioModel
 def _count_pin_calls(cfg: dict[str, Any], controller: str) -> float:
     """Pinocchio regressor calls per control step of a short run (instrumented)."""
     calls = [0]
-    orig = PinocchioModel._Y_inertial
+    orig = PinocchioModel.__dict__["_reg"]
+    reg = orig.__func__
 
-    def counted(self: PinocchioModel, *a: Any) -> Any:
+    def counted(*a: Any) -> Any:
         calls[0] += 1
-        return orig(self, *a)
+        return reg(*a)
 
-    PinocchioModel._Y_inertial = counted  # type: ignore[method-assign]
+    PinocchioModel._reg = staticmethod(counted)  # type: ignore[assignment]
     try:
         short = dict(cfg, duration=0.2)
         ep = run_episode(short, controller)
     finally:
-        PinocchioModel._Y_inertial = orig  # type: ignore[method-assign]
+        PinocchioModel._reg = orig  # type: ignore[assignment]
     return calls[0] / len(ep.t)
 
 

@@ -9,6 +9,7 @@ robot-specific defaults (Γ⁻¹, divergence bound).
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import lru_cache
 from typing import Any, ClassVar
 
 import numpy as np
@@ -110,6 +111,7 @@ class Robot:
         return ref_q
 
 
+@lru_cache(maxsize=4)
 def rt_model(friction: bool) -> PinocchioModel:
     """The RT robot's controller model from ``mjcf/rt_robot/rt_robot.xml``.
 
@@ -207,16 +209,7 @@ class XYTable(Robot):
 
     def model(self, cfg: dict[str, Any]) -> RegressorModel:
         s = self._scale(cfg)
-        lin = cfg["units"] == "linear"
-        theta = (
-            ThetaDef("theta1", "kg" if lin else "kg m^2", (("wheel_1_equivalent", "Izz", 1 / s[0] ** 2),)),
-            ThetaDef("theta2", "kg" if lin else "kg m^2", (("wheel_3_equivalent", "Izz", 1 / s[1] ** 2),)),
-        )
-        fu = "N" if lin else "N m"
-        fric = (FrictionColumn("theta3", fu, 0, "coulomb"), FrictionColumn("theta4", fu, 1, "coulomb"))
-        coords = ("x_motor", "y_motor") if lin else ("phi1", "phi3")
-        return PinocchioModel(MJCF_DIR / "xy_table" / "controller_model.xml", coords,
-                              ("phi1", "phi3"), theta, fric, scale=s)
+        return xy_model(cfg["units"] == "linear", float(s[0]), float(s[1]))
 
     def theta_true(self, cfg: dict[str, Any]) -> Array:
         s = self._scale(cfg)
@@ -253,3 +246,18 @@ class XYTable(Robot):
     def encoder_scales(self, cfg: dict[str, Any]) -> Array:
         """Controller coordinate per wheel angle (the encoders sit on the motor shafts)."""
         return self._scale(cfg)
+
+
+@lru_cache(maxsize=4)
+def xy_model(lin: bool, s_x: float, s_y: float) -> PinocchioModel:
+    """The XY-table's controller model (eqs. 4.1–4.2, or 5.1–5.2 in linear units, scale s)."""
+    s = (s_x, s_y)
+    theta = (
+        ThetaDef("theta1", "kg" if lin else "kg m^2", (("wheel_1_equivalent", "Izz", 1 / s[0] ** 2),)),
+        ThetaDef("theta2", "kg" if lin else "kg m^2", (("wheel_3_equivalent", "Izz", 1 / s[1] ** 2),)),
+    )
+    fu = "N" if lin else "N m"
+    fric = (FrictionColumn("theta3", fu, 0, "coulomb"), FrictionColumn("theta4", fu, 1, "coulomb"))
+    coords = ("x_motor", "y_motor") if lin else ("phi1", "phi3")
+    return PinocchioModel(MJCF_DIR / "xy_table" / "controller_model.xml", coords,
+                          ("phi1", "phi3"), theta, fric, scale=s)

@@ -31,6 +31,12 @@ from controllers.registry import register
 class Kelly(Controller):
     """Kelly's adaptive computed torque with the acceleration-free filter (NOTES 8)."""
 
+    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(*args, **kwargs)
+        # constants of eqs. 2.3 and 2.5, evaluated once (off the hot path)
+        self._lam_kv = self.gains.lam - self.kv
+        self._neg_gamma_inv = -np.asarray(self.gains.gamma_inv, dtype=float)
+
     def n_extra(self) -> int:
         return self.n  # the filter state w
 
@@ -39,16 +45,16 @@ class Kelly(Controller):
         return np.concatenate([self.theta0, ref_qd - qd])
 
     def law(self, t, q, qd, qdd, ref_q, ref_qd, ref_qdd, x):
-        g, kv, kp = self.gains, self.kv, self.kp
-        theta, w = x[: self.p], x[self.p :]
+        p = self.p
+        theta, w = x[:p], x[p:]
         qe, qde = ref_q - q, ref_qd - qd
         v = w - qde  # v = w − q̇e
-        a = ref_qdd + kv * qde + kp * qe
+        a = ref_qdd + self.kv * qde + self.kp * qe
         Phi = self.model.Y(q, qd, qd - v, a)  # eq. 2.4, Φ θ̂ = Ĥ a + Ĉ(q̇ − v) + ĝ (+ friction)
-        tau = Phi @ theta
-        theta_dot = -g.gamma_inv * (Phi.T @ v)  # eq. 2.5
-        w_dot = -g.lam * w + (g.lam - kv) * qde - kp * qe  # eq. 2.3 via NOTES 8
-        return tau, np.concatenate([self._adapt(theta_dot), w_dot])
+        tau = Phi.dot(theta)
+        theta_dot = self._neg_gamma_inv * Phi.T.dot(v)  # eq. 2.5
+        w_dot = self._lam_kv * qde - self.gains.lam * w - self.kp * qe  # eq. 2.3 via NOTES 8
+        return tau, np.concatenate((self._adapt(theta_dot), w_dot))
 
     def filter_v(self, x: Array, qd: Array, ref_qd: Array) -> Array:
         """Kelly's accuracy measure :math:`v` from the state (for logging and tests)."""

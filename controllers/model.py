@@ -33,6 +33,11 @@ from numpy.typing import NDArray
 
 from controllers.errors import ControllerError
 
+try:  # Pinocchio is a hard dependency; bound once here for the hot path
+    from pinocchio import computeJointTorqueRegressor as _joint_torque_regressor
+except ImportError:  # pragma: no cover - the model constructor reports it
+    _joint_torque_regressor = None
+
 Array = NDArray[np.float64]
 
 #: Order of Pinocchio's dynamic parameters of one body (inertia about the body frame origin).
@@ -166,12 +171,28 @@ class PinocchioModel(RegressorModel):
         self._s = np.ones(self.n) if scale is None else np.asarray(scale, dtype=float)
         self._z = np.zeros(self.n)
         self._T, self._cols, self._coef = self._build_map()
-        # precomputed index maps of the hot path: pin index j holds report coordinate
-        # _rep_at_pin[j]; rows of the report regressor are pin rows _pin_of_rep
+        # --- precomputed maps of the hot path (see :meth:`Y`) ---
+        # pin index j holds report coordinate _rep_at_pin[j]
         self._rep_at_pin = np.argsort(self._pin_of_rep)
         self._inv_s_pin = 1.0 / self._s[self._rep_at_pin]
-        self._ix = np.ix_(self._pin_of_rep, self._cols)
-        self._coef_s = self._coef[None, :] / self._s[:, None]
+        # identity: report order == Pinocchio order and unit scale (no input/row transform)
+        self._identity = bool(
+            np.array_equal(self._pin_of_rep, np.arange(self.n)) and np.all(self._s == 1.0)
+        )
+        self._unit = bool(np.all(self._s == 1.0))
+        # rows: report row i = pin row _pin_of_rep[i] / s_i, as one n × n matrix
+        self._P = np.zeros((self.n, self.n))
+        self._P[np.arange(self.n), self._pin_of_rep] = 1.0 / self._s
+        # columns: θ_i = π_cols[i] / coef[i] picks column cols[i] times coef[i]; S (10 nb × p)
+        # carries zero columns for the friction parameters, S4 = S / 4 the two-call form's ¼
+        ni = len(self.theta_defs)
+        self._S = np.zeros((10 * (self.pmodel.njoints - 1), self.p))
+        self._S[self._cols, np.arange(ni)] = self._coef
+        self._Si = self._S[:, :ni].copy()
+        self._S4 = 0.25 * self._S
+        self._fc = np.array([c.coord for c in self.friction], dtype=int)
+        self._fj = ni + np.arange(len(self.friction))
+        self._coul = np.array([c.kind == "coulomb" for c in self.friction], dtype=bool)
 
     # --- the declared parameter map -------------------------------------------------------
     def _build_map(self) -> tuple[Array, Array, Array]:
@@ -211,14 +232,21 @@ class PinocchioModel(RegressorModel):
         return Yp[self._pin_of_rep] / s[:, None]
 
     # --- RegressorModel -------------------------------------------------------------------
+    #: Pinocchio's joint-torque regressor (a class attribute, so that ``make perf`` can count
+    #: the calls of every model instance)
+    _reg = staticmethod(_joint_torque_regressor)
+
+    def _to_pin(self, x: Array) -> Array:
+        """Report coordinates → Pinocchio's order and units."""
+        if self._identity:
+            return x
+        return x[self._rep_at_pin] if self._unit else x[self._rep_at_pin] * self._inv_s_pin
+
     def _Y_inertial(self, q: Array, v: Array, a: Array) -> Array:
-        """Regressor of the report's inertial θ (hot path: one Pinocchio call, one take)."""
-        pp = self._rep_at_pin
-        Yp = self._pin.computeJointTorqueRegressor(
-            self.pmodel, self.pdata, q[pp] * self._inv_s_pin, v[pp] * self._inv_s_pin,
-            a[pp] * self._inv_s_pin,
-        )
-        return Yp[self._ix] * self._coef_s
+        """Regressor of the report's inertial θ, :math:`Y(q, v, a)` (one Pinocchio call)."""
+        tp = self._to_pin
+        Y = self._reg(self.pmodel, self.pdata, tp(q), tp(v), tp(a)).dot(self._Si)
+        return Y if self._identity else self._P.dot(Y)
 
     def Y(self, q: Array, qd: Array, qdr: Array, qddr: Array) -> Array:
         """Slotine-Li regressor from two joint-torque regressor calls.
@@ -233,16 +261,22 @@ class PinocchioModel(RegressorModel):
                 = \\tfrac14\\left[Y(q, \\dot q + \\dot q_r, 4\\ddot q_r)
                 - Y(q, \\dot q - \\dot q_r, 0)\\right] + g,
 
-        the two-call form of NOTES' identity (valid for chains of 1-DOF joints).
+        the two-call form of NOTES' identity (valid for chains of 1-DOF joints). The map to θ
+        is one product with the column map :math:`S` (¼ included); the friction columns
+        (:math:`+\\mathrm{sign}(\\dot q_i)`, :math:`+\\dot q_i`) are written in place.
         """
-        Yi = 0.25 * (
-            self._Y_inertial(q, qd + qdr, 4.0 * qddr) - self._Y_inertial(q, qd - qdr, self._z)
-        )
+        reg, pm, pd, tp = self._reg, self.pmodel, self.pdata, self._to_pin
+        qp = tp(q)
+        Yd = reg(pm, pd, qp, tp(qd + qdr), tp(4.0 * qddr)) - reg(pm, pd, qp, tp(qd - qdr), self._z)
         if self._has_gravity:
-            Yi += self._Y_inertial(q, self._z, self._z)
-        if not self.friction:
-            return Yi
-        return np.hstack([Yi, self.friction_columns(qd)])
+            Yd += 4.0 * reg(pm, pd, qp, self._z, self._z)
+        Y = Yd.dot(self._S4)  # ndarray.dot: the cheapest product for these small matrices
+        if not self._identity:
+            Y = Y[self._pin_of_rep] if self._unit else self._P.dot(Y)
+        if self.friction:
+            v = qd[self._fc]
+            Y[self._fc, self._fj] = np.where(self._coul, np.sign(v), v)
+        return Y
 
     def H(self, q: Array, theta: Array) -> Array:
         """Inertia from θ: column j is :math:`Y(q, 0, 0, e_j)\\theta` minus gravity."""

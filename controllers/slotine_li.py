@@ -26,6 +26,6 @@ class SlotineLi(Controller):
         s = qd - qdr
         Y = self.model.Y(q, qd, qdr, qddr)  # eq. 2.7
         theta = x[: self.p]
-        tau = Y @ theta - kd * s  # eq. 2.6
-        theta_dot = -g.gamma_inv * (Y.T @ s)  # eq. 2.8
+        tau = Y.dot(theta) - kd * s  # eq. 2.6
+        theta_dot = -g.gamma_inv * Y.T.dot(s)  # eq. 2.8
         return tau, self._adapt(theta_dot)

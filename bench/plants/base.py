@@ -8,8 +8,10 @@ coordinates with :meth:`Plant.report_coords` after the run (vectorised, off the 
 
 from __future__ import annotations
 
+import copy
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 
 import mujoco
@@ -44,6 +46,34 @@ def load_model(
     return m
 
 
+@lru_cache(maxsize=32)
+def shared_model(
+    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None
+) -> mujoco.MjModel:
+    """:func:`load_model`, compiled once per process and shared: treat it as read-only.
+
+    A sweep builds hundreds of plants of a few configurations; compiling each costs ≈ 1.4 ms
+    against ≈ 5 ms for a whole 3-s episode at 8 ms, so the plants share the compiled model.
+    """
+    return load_model(scene, physics_dt, edit)
+
+
+def as_slice(idx: Array) -> slice | Array:
+    """``idx`` as an equivalent slice when it is an arithmetic progression (a view, no copy)."""
+    idx = np.asarray(idx, dtype=int)
+    if len(idx) == 1:
+        return slice(int(idx[0]), int(idx[0]) + 1)
+    step = int(idx[1] - idx[0])
+    if step != 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
+        stop = int(idx[-1] + step)
+        return slice(int(idx[0]), None if stop < 0 else stop, step)
+    return idx
+
+
+#: one reusable MjData per model (see :meth:`Plant.data`); the model is kept to check identity
+_DATA: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
+
+
 class Plant(ABC):
     """Base class of the plants.
 
@@ -65,12 +95,41 @@ class Plant(ABC):
 
     #: True when :meth:`update` must be called before every control period
     has_update: bool = False
+    #: ``(qpos index, qvel index)`` when the controller coordinates are plain engine
+    #: coordinates, ``q = qpos[i]`` and ``q̇ = qvel[j]`` (lets the harness read them as views of
+    #: its records); None when :meth:`read` computes them
+    direct: tuple[slice | Array, slice | Array] | None = None
 
     def __init__(
-        self, scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None
+        self,
+        scene: Path,
+        physics_dt: float,
+        edit: Callable[[mujoco.MjSpec], None] | None = None,
+        private: bool = False,
     ) -> None:
+        """Load the scene; ``private=True`` gives the plant its own copy of the model (for a
+        plant that changes model parameters while it runs, see :meth:`update`)."""
         self.scene = scene
-        self.model = load_model(scene, physics_dt, edit)
+        m = shared_model(scene, physics_dt, edit)
+        self.model = copy.copy(m) if private else m
+
+    def data(self) -> mujoco.MjData:
+        """An ``MjData`` for this plant's model, reset to the model's defaults.
+
+        Allocating one costs ≈ 0.6 ms (MuJoCo's default arena), more than the rest of an
+        episode's setup, so plants that share a model reuse one; :func:`mujoco.mj_resetData`
+        returns it to the state of a fresh allocation. The caller owns it until its next
+        call (episodes run one after the other in a process).
+        """
+        key = id(self.model)
+        hit = _DATA.get(key)
+        if hit is None or hit[0] is not self.model:
+            hit = (self.model, mujoco.MjData(self.model))
+            if len(_DATA) > 32:
+                _DATA.clear()
+            _DATA[key] = hit
+        mujoco.mj_resetData(self.model, hit[1])
+        return hit[1]
 
     def update(self, d: mujoco.MjData) -> None:
         """Refresh state-dependent model parameters (e.g. position-dependent friction)."""

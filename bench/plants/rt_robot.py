@@ -9,7 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from bench.plants.base import MJCF_DIR, Array, Plant
+from bench.plants.base import MJCF_DIR, Array, Plant, as_slice
 
 #: variant -> scene file (each loads in the MuJoCo viewer: ``python -m mujoco.viewer``)
 SCENES = {
@@ -37,6 +37,7 @@ class RTRobotPlant(Plant):
         jr, jphi = m.joint("r").id, m.joint("phi").id
         self._qi = np.array([m.jnt_qposadr[jr], m.jnt_qposadr[jphi]])
         self._vi = np.array([m.jnt_dofadr[jr], m.jnt_dofadr[jphi]])
+        self.direct = (as_slice(self._qi), as_slice(self._vi))
 
     def reset(self, d: mujoco.MjData, q0: Array, qd0: Array) -> None:
         mujoco.mj_resetData(self.model, d)

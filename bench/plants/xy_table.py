@@ -59,7 +59,9 @@ class XYTablePlant(Plant):
         self.linear = units == "linear"
         self.we = weight_ee
         edit = _with_motor_lag if motor_dynamics else None
-        super().__init__(MJCF_DIR / "xy_table" / SCENES[variant], physics_dt, edit)
+        # the harmonic friction rewrites the model's friction loss each period: own copy
+        super().__init__(MJCF_DIR / "xy_table" / SCENES[variant], physics_dt, edit,
+                         private=harmonic_friction > 0.0)
         r = np.array([self.p.r_x, self.p.r_y])
         self._s = r if self.linear else np.ones(2)  # controller coordinate per wheel angle
         self._r = r
