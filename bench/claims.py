@@ -74,15 +74,19 @@ def evaluate_claims(
     for cl in claims if claims is not None else load_claims():
         checks = []
         for ch in cl["checks"]:
+            fn = QUANTITIES[ch["quantity"]]  # an unknown quantity is an error of the table
+            ok: bool | None
             try:
-                fn = QUANTITIES[ch["quantity"]]
                 v = float(fn(index, studies))
-                ok: bool | None = check(v, ch["op"], ch["lo"], ch.get("hi"))
-                if not math.isfinite(v):
-                    ok, v = None, float("nan")
             except Missing as exc:
-                v, ok = float("nan"), None
-                ch = {**ch, "missing": str(exc)}
+                v, ch = float("nan"), {**ch, "missing": str(exc)}
+            except (KeyError, IndexError, TypeError) as exc:  # incomplete metrics or study
+                v, ch = float("nan"), {**ch, "missing": f"incomplete data ({type(exc).__name__}: {exc})"}
+            if math.isnan(v):  # not measurable (None metrics, 0/0); ±inf compares as a number
+                ok = None
+                ch = {"missing": "not a number (a metric not measured, or 0/0)", **ch}
+            else:
+                ok = check(v, ch["op"], ch["lo"], ch.get("hi"))
             checks.append({**ch, "value": v, "holds": ok})
         out.append({**cl, "checks": checks, "verdict": verdict([c["holds"] for c in checks])})
     return out
@@ -108,8 +112,17 @@ def row(index: Index, run_id: str) -> dict[str, Any]:
     if r is None:
         raise Missing(f"run {run_id} not in results")
     if r["diverged"]:
-        raise Missing(f"run {run_id} diverged at {r['diverged_at']:.3f} s")
+        at = r.get("diverged_at")
+        raise Missing(f"run {run_id} diverged" + (f" at {at:.3f} s" if at is not None else ""))
     return r
+
+
+def div(a: float, b: float) -> float:
+    """a / b with IEEE semantics: x / 0 = ±inf for x ≠ 0, 0 / 0 = nan (no exception)."""
+    a, b = float(a), float(b)
+    if b == 0.0:
+        return math.nan if a == 0.0 or math.isnan(a) else math.copysign(math.inf, a)
+    return a / b
 
 
 def vec(r: dict[str, Any], key: str) -> np.ndarray:
@@ -134,7 +147,10 @@ def rel_fluct(r: dict[str, Any]) -> float:
 
 
 def monotone(xs: list[float], decreasing: bool = True) -> float:
-    """1.0 if the sequence is strictly monotone in the given sense, else 0.0."""
+    """1.0 if the sequence is strictly monotone in the given sense, else 0.0 (nan if a value
+    is not measured: an unknown value is not evidence against the claim)."""
+    if np.isnan(np.asarray(xs, dtype=float)).any():
+        return math.nan
     d = np.diff(xs)
     return float(np.all(d < 0) if decreasing else np.all(d > 0))
 
@@ -143,8 +159,8 @@ def monotone(xs: list[float], decreasing: bool = True) -> float:
 def _ratio(index: Index, sc: str, key: str, i: int | None) -> float:
     k, s = row(index, f"{sc}__kelly"), row(index, f"{sc}__slotine_li")
     if i is None:
-        return total(k, key) / total(s, key)
-    return vec(k, key)[i] / vec(s, key)[i]
+        return div(total(k, key), total(s, key))
+    return div(vec(k, key)[i], vec(s, key)[i])
 
 
 @quantity("C1_rms_ratio_r")
@@ -184,7 +200,7 @@ def _c2a(ix: Index, st: dict) -> float:
 
 @quantity("C2_fluct_ratio")
 def _c2b(ix: Index, st: dict) -> float:
-    return rel_fluct(row(ix, "rt-motor__kelly")) / rel_fluct(row(ix, "rt-motor__slotine_li"))
+    return div(rel_fluct(row(ix, "rt-motor__kelly")), rel_fluct(row(ix, "rt-motor__slotine_li")))
 
 
 @quantity("C2_theta_over_true")
@@ -202,13 +218,13 @@ def _sweep_rows(ix: Index, name: str, key: str, values: list, c: str) -> list[di
 @quantity("C2_start_effect")
 def _c2d(ix: Index, st: dict) -> float:
     a, b = _sweep_rows(ix, "B2-theta0", "theta0_fraction", [0.0, 1.0], "kelly")
-    return abs(total(a, "rms_error") - total(b, "rms_error")) / total(b, "rms_error")
+    return div(abs(total(a, "rms_error") - total(b, "rms_error")), total(b, "rms_error"))
 
 
 def _fric_change(ix: Index, c: str) -> float:
     (m,) = _sweep_rows(ix, "B2-theta0", "theta0_fraction", [0.0], c)
     f = row(ix, f"rt-motor-friction__{c}")
-    return abs(total(f, "rms_error") - total(m, "rms_error")) / total(m, "rms_error")
+    return div(abs(total(f, "rms_error") - total(m, "rms_error")), total(m, "rms_error"))
 
 
 @quantity("C3_change_kelly")
@@ -248,14 +264,15 @@ def _c7(ix: Index, st: dict) -> float:
 # --- chapter 4 ------------------------------------------------------------------------------
 @quantity("C4_y_ratio")
 def _c4a(ix: Index, st: dict) -> float:
-    return 1.0 / _ratio(ix, "xy-sim", "rms_error", 1)
+    k, s = row(ix, "xy-sim__kelly"), row(ix, "xy-sim__slotine_li")
+    return div(vec(s, "rms_error")[1], vec(k, "rms_error")[1])
 
 
 def _bias(ix: Index, i: int) -> float:
     f, r = row(ix, "xy-sim__kelly"), row(ix, "xy-sim-rigid__kelly")
     bf = abs(vec(f, "theta_hat_final")[i] - vec(f, "theta_true")[i])
     br = abs(vec(r, "theta_hat_final")[i] - vec(r, "theta_true")[i])
-    return bf / br if br > 0 else math.inf
+    return div(bf, br)
 
 
 @quantity("C4_bias_theta4")
@@ -270,7 +287,7 @@ def _c4c(ix: Index, st: dict) -> float:
 
 @quantity("C4_fluct_ratio")
 def _c4d(ix: Index, st: dict) -> float:
-    return rel_fluct(row(ix, "xy-sim__slotine_li")) / rel_fluct(row(ix, "xy-sim__kelly"))
+    return div(rel_fluct(row(ix, "xy-sim__slotine_li")), rel_fluct(row(ix, "xy-sim__kelly")))
 
 
 # --- chapter 5 ------------------------------------------------------------------------------
@@ -278,8 +295,8 @@ def _motor_ratio(ix: Index, sc: str, i: int | None) -> float:
     k, s = row(ix, f"{sc}__kelly"), row(ix, f"{sc}__slotine_li")
     a, b = vec(k, "rms_error")[:2], vec(s, "rms_error")[:2]
     if i is None:
-        return float(np.sqrt(np.sum(a**2)) / np.sqrt(np.sum(b**2)))
-    return float(a[i] / b[i])
+        return div(np.sqrt(np.sum(a**2)), np.sqrt(np.sum(b**2)))
+    return div(a[i], b[i])
 
 
 @quantity("C5a_rms_ratio")
@@ -290,7 +307,7 @@ def _c5a(ix: Index, st: dict) -> float:
 @quantity("C5a_fluct_ratio")
 def _c5a2(ix: Index, st: dict) -> float:
     sc = "xy-exp-rigid-diagonal"
-    return rel_fluct(row(ix, f"{sc}__slotine_li")) / rel_fluct(row(ix, f"{sc}__kelly"))
+    return div(rel_fluct(row(ix, f"{sc}__slotine_li")), rel_fluct(row(ix, f"{sc}__kelly")))
 
 
 @quantity("C5b_y_ratio")
@@ -301,7 +318,7 @@ def _c5b(ix: Index, st: dict) -> float:
 @quantity("C5b_y_vs_x")
 def _c5b2(ix: Index, st: dict) -> float:
     sc = "xy-exp-rigid-circle"
-    return _motor_ratio(ix, sc, 1) / _motor_ratio(ix, sc, 0)
+    return div(_motor_ratio(ix, sc, 1), _motor_ratio(ix, sc, 0))
 
 
 @quantity("C5c_limit_diff")
@@ -333,7 +350,7 @@ def _c5d2(ix: Index, st: dict) -> float:
 @quantity("C5d_fluct_ratio")
 def _c5d3(ix: Index, st: dict) -> float:
     sc = "xy-exp-rigid-diagonal-25"
-    return rel_fluct(row(ix, f"{sc}__kelly")) / rel_fluct(row(ix, f"{sc}__slotine_li"))
+    return div(rel_fluct(row(ix, f"{sc}__kelly")), rel_fluct(row(ix, f"{sc}__slotine_li")))
 
 
 # --- Tar's claims ---------------------------------------------------------------------------
@@ -344,7 +361,7 @@ def _t1(st: dict, orth: str, svd: str) -> float:
     a, b = s[orth]["t_conv"], s[svd]["t_conv"]
     if a is None or b is None:
         raise Missing(f"{orth if a is None else svd} never converged")
-    return a / b if b > 0 else math.inf
+    return div(a, b)
 
 
 @quantity("T1_speedup_sl")
@@ -378,7 +395,7 @@ def _t2b(ix: Index, st: dict) -> float:
 def _t3a(ix: Index, st: dict) -> float:
     a = row(ix, "rt-disturbance__slotine_li_int")
     b = row(ix, "rt-disturbance__slotine_li")
-    return total(a, "rms_error_after_1s") / total(b, "rms_error_after_1s")
+    return div(total(a, "rms_error_after_1s"), total(b, "rms_error_after_1s"))
 
 
 @quantity("T3_plain_error")
@@ -394,9 +411,14 @@ def _t4(ix: Index, st: dict) -> float:
     for c in ("kelly", "slotine_li", "aid", "aid_svd", "slotine_li_svd", "slotine_li_int",
               "slotine_li_int_svd"):
         e, f = ix.get(f"rt-equivalent__{c}"), ix.get(f"rt-motor-friction__{c}")
-        if e is None or f is None or e["diverged"] or total(e, "rms_error") > 0.05:
+        if e is None or f is None or e["diverged"]:
             continue
-        ratios.append(math.inf if f["diverged"] else total(f, "rms_error") / total(e, "rms_error"))
+        te = total(e, "rms_error")
+        if not te <= 0.05:  # does not track (or not measured: nan)
+            continue
+        ratio = math.inf if f["diverged"] else div(total(f, "rms_error"), te)
+        if not math.isnan(ratio):
+            ratios.append(ratio)
     if not ratios:
         raise Missing("no controller ran both scenarios")
     return float(min(ratios))

@@ -15,6 +15,7 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.patches
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -57,6 +58,7 @@ LABELS = {
     "theta3": r"$\hat\theta_3$",
     "theta4": r"$\hat\theta_4$",
     "theta5": r"$\hat\theta_5$",
+    "theta_relerr": r"$\max_i |\hat\theta_i - \theta_i| / \theta_i$",
 }
 
 
@@ -86,7 +88,7 @@ def plot_quantity(
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
     fig = ax.figure
     kind, _, idx = quantity.partition(":")
-    i = int(idx)
+    i = int(idx or 0)
     unit = ""
     for data, line in runs:
         t = data["t"]
@@ -97,6 +99,10 @@ def plot_quantity(
             y = data["theta"][:, i]
             name = str(data["theta_names"][i])
             unit = _theta_unit(data, i)
+        elif kind == "theta_relerr":
+            tt = np.asarray(data["theta_true"], dtype=float)
+            y = np.max(np.abs(data["theta"] - tt) / np.abs(tt), axis=1)
+            name = "theta_relerr"
         else:
             y = data["report_desired"][:, i]
             name = str(data["coords"][i])
@@ -159,6 +165,47 @@ def desired_xy_figure(t: np.ndarray, q: np.ndarray, ax: Any = None) -> Any:
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
+    ax.figure.tight_layout()
+    return ax.figure
+
+
+def feedback_diagram(ax: Any = None) -> Any:
+    """Fig. 3.5: both controllers as a computed-torque part plus a PD-feedback part (§3.3).
+
+    Kelly: τ = Φ(q, q̇, q̈_d + K_v q̇_e + K_p q_e) θ̂ ≈ Ĥ(q̈_d + K_v q̇_e + K_p q_e) + ĥ;
+    Slotine-Li: τ = Y θ̂ − K_d s. A block diagram, drawn (no run behind it).
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 3.2))
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 4.6)
+    ax.axis("off")
+    boxes = {
+        "ref": (0.2, 2.6, "desired\n$q_d, \\dot q_d, \\ddot q_d$"),
+        "pd": (2.4, 2.6, "PD feedback\n$K_v \\dot q_e + K_p q_e$"),
+        "ct": (4.9, 2.6, "computed torque\n$\\hat H(\\cdot) + \\hat h$"),
+        "robot": (7.6, 2.6, "robot\n$H\\ddot q + h = \\tau$"),
+        "adapt": (4.9, 0.5, "adaptation\n$\\dot{\\hat\\theta}$"),
+    }
+    for x, y, text in boxes.values():
+        ax.add_patch(matplotlib.patches.FancyBboxPatch((x, y), 2.0, 1.1, boxstyle="round,pad=0.05",
+                                                       fc="white", ec="k"))
+        ax.text(x + 1.0, y + 0.55, text, ha="center", va="center", fontsize=8)
+
+    def arrow(x0: float, y0: float, x1: float, y1: float, label: str = "") -> None:
+        ax.annotate("", (x1, y1), (x0, y0), arrowprops={"arrowstyle": "->", "lw": 1})
+        if label:
+            ax.text((x0 + x1) / 2, (y0 + y1) / 2 + 0.12, label, ha="center", va="bottom", fontsize=8)
+
+    arrow(2.2, 3.15, 2.4, 3.15)
+    arrow(4.4, 3.15, 4.9, 3.15)
+    arrow(6.9, 3.15, 7.6, 3.15, r"$\tau$")
+    ax.plot([9.6, 9.9, 9.9, 3.4, 3.4], [3.15, 3.15, 4.3, 4.3, 3.7], "k-", lw=1)
+    arrow(3.4, 3.8, 3.4, 3.7)
+    ax.text(6.6, 4.4, r"$q, \dot q$ (measured)", ha="center", fontsize=8)
+    ax.plot([9.9, 9.9, 6.9], [3.15, 1.05, 1.05], "k-", lw=1)
+    arrow(7.2, 1.05, 6.9, 1.05)
+    arrow(5.9, 1.6, 5.9, 2.6, r"$\hat\theta$")
     ax.figure.tight_layout()
     return ax.figure
 

@@ -15,6 +15,7 @@ CHAPTERS = {
     "3": "Chapter 3 — RT robot (WFW 91.044 §3, App. A–B)",
     "4": "Chapter 4 — XY-table simulations (WFW 91.044 §4, App. C–E)",
     "5": "Chapter 5 — XY-table experiments, 8 ms, Kalman observer (WFW 91.044 §5, App. F–H)",
+    "tar": "Tar, chapter 4 — SVD tuning and integrating feedback (seed 000 §4.5–4.6)",
 }
 SETTINGS = ("variant", "trajectory", "control_period", "physics_dt", "lambda", "kv", "kp", "kd",
             "Lambda", "omega0", "beta", "gamma_inv", "theta0_fraction", "observer",
@@ -27,8 +28,21 @@ def _chapter(name: str) -> str:
     return chapter_of(name)
 
 
-def _holds(h: bool | None) -> str:
-    return "n/a" if h is None else "holds" if h else "fails"
+def slug(text: str) -> str:
+    """The anchor of a heading (GitHub's rule: lower case, punctuation dropped, spaces → -)."""
+    return re.sub(r"[^\w\- ]", "", text.strip().lower()).replace(" ", "-")
+
+
+def _cell(text: str) -> str:
+    """A Markdown table cell: ``|`` escaped (claim texts contain |θ̂ − θ|)."""
+    return str(text).replace("|", "\\|")
+
+
+def _holds(c: dict[str, Any]) -> str:
+    h = c["holds"]
+    if h is None:
+        return f"n/a: {c['missing']}" if c.get("missing") else "n/a"
+    return "holds" if h else "fails"
 
 
 def _row_md(r: dict[str, Any]) -> str:
@@ -39,7 +53,8 @@ def _row_md(r: dict[str, Any]) -> str:
     fl = ", ".join(_fmt(v, ".2g") for v in r["theta_fluct"])
     ef = ", ".join(_fmt(v, ".3g") for v in r["rms_effort"])
     st = f"diverged at {r['diverged_at']:.3f} s: {r['diverged_reason']}" if r["diverged"] else "ok"
-    return f"| {r['controller']} | {rms} | {mx} | {th} | {fl} | {ef} | {st} |"
+    cells = [r["controller"], rms, mx, th, fl, ef, st]
+    return "| " + " | ".join(_cell(c) for c in cells) + " |"
 
 
 def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
@@ -47,22 +62,29 @@ def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
     """The report as Markdown (figures referenced relative to the results folder)."""
     from bench.scenarios import SCENARIOS
 
-    out = ["# Reproduction report", "",
-           "WFW report 91.044 (Kelly vs Slotine-Li) and Tar, chapter 4, reproduced on MuJoCo. "
-           "Errors are desired − actual in SI units; estimates carry the physical sign.", "",
-           "## Claims", "", "| id | source | claim | verdict | measured |", "|---|---|---|---|---|"]
-    for cl in claims:
-        meas = "<br>".join(f"{c['text']}: **{c['value']:.4g}** ({_holds(c['holds'])})"
-                           for c in cl["checks"])
-        out.append(f"| {cl['id']} | {cl['source']} | {cl['wording']} | **{cl['verdict']}** | {meas} |")
     by_sc: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         if r.get("group") == r["scenario"]:
             by_sc.setdefault(r["scenario"], []).append(r)
+    sections = {}
     for ch, title in CHAPTERS.items():
-        scs = [s for s in SCENARIOS.values() if _chapter(s.name) == ch and s.name in by_sc]
-        if not scs:
-            continue
+        scs = [s for s in SCENARIOS.values()
+               if ch != "tar" and _chapter(s.name) == ch and s.name in by_sc]
+        chfigs = [f for f in figs if f.get("chapter") == ch]
+        if scs or chfigs:
+            sections[ch] = (title, scs, chfigs)
+    heads = ["Claims", *(t for t, _, _ in sections.values())] + (["Studies"] if studies else [])
+    out = ["# Reproduction report", "",
+           "WFW report 91.044 (Kelly vs Slotine-Li) and Tar, chapter 4, reproduced on MuJoCo. "
+           "Errors are desired − actual in SI units; estimates carry the physical sign.", "",
+           *(f"- [{h}](#{slug(h)})" for h in heads), "",
+           "## Claims", "", "| id | source | claim | verdict | measured |", "|---|---|---|---|---|"]
+    for cl in claims:
+        meas = "<br>".join(f"{c['text']}: **{c['value']:.4g}** ({_holds(c)})"
+                           for c in cl["checks"])
+        cells = [cl["id"], cl["source"], cl["wording"], f"**{cl['verdict']}**", meas]
+        out.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+    for _ch, (title, scs, chfigs) in sections.items():
         out += ["", f"## {title}", ""]
         for sc in scs:
             cfg = sc.effective()
@@ -72,11 +94,11 @@ def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
                     "| controller | RMS error | max error | θ̂ final | θ̂ fluctuation | RMS effort | status |",
                     "|---|---|---|---|---|---|---|"]
             out += [_row_md(r) for r in by_sc[sc.name]]
-        out += ["", "### Figures", ""]
-        for f in figs:
-            if _chapter(f.get("scenario") or "rt-") == ch:
-                out += [f"**Fig. {f['number']}** — {f['caption']}", "",
-                        f"![Fig. {f['number']}]({f['file']})", ""]
+        if chfigs:
+            out += ["", "### Figures", ""]
+        for f in chfigs:
+            out += [f"**Fig. {f['number']}** — {f['caption']}", "",
+                    f"![Fig. {f['number']}]({f['file']})", ""]
     if studies:
         out += ["", "## Studies", ""]
         for name, res in studies.items():
@@ -88,7 +110,9 @@ def markdown_to_html(md: str, folder: Path) -> str:
     """A small Markdown → HTML conversion with images embedded as data URIs."""
     body = []
     in_table = False
+    in_list = False
     in_code = False
+    ids: dict[str, int] = {}
     for line in md.splitlines():
         if line.startswith("```"):
             body.append("</pre>" if in_code else "<pre>")
@@ -97,8 +121,18 @@ def markdown_to_html(md: str, folder: Path) -> str:
         if in_code:
             body.append(html.escape(line))
             continue
+        if in_list and not line.startswith("- "):
+            body.append("</ul>")
+            in_list = False
+        if line.startswith("- "):
+            if not in_list:
+                body.append("<ul>")
+                in_list = True
+            body.append(f"<li>{_inline(line[2:])}</li>")
+            continue
         if line.startswith("|"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
+            cells = [c.strip().replace("\\|", "|")
+                     for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
             if all(re.fullmatch(r"-+", c) for c in cells):
                 continue
             tag = "th" if not in_table else "td"
@@ -116,11 +150,18 @@ def markdown_to_html(md: str, folder: Path) -> str:
             body.append(f'<img alt="{html.escape(m.group(1))}" src="data:image/png;base64,{data}">')
         elif line.startswith("#"):
             lvl = len(line) - len(line.lstrip("#"))
-            body.append(f"<h{lvl}>{_inline(line[lvl:].strip())}</h{lvl}>")
+            text = line[lvl:].strip()
+            hid = slug(text)
+            n = ids.get(hid, 0)
+            ids[hid] = n + 1
+            hid = hid if n == 0 else f"{hid}-{n}"  # duplicates numbered as on GitHub
+            body.append(f'<h{lvl} id="{html.escape(hid)}">{_inline(text)}</h{lvl}>')
         elif line.strip():
             body.append(f"<p>{_inline(line)}</p>")
     if in_table:
         body.append("</table>")
+    if in_list:
+        body.append("</ul>")
     style = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
              "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
              "padding:3px}img{max-width:700px;display:block}")
@@ -130,6 +171,7 @@ def markdown_to_html(md: str, folder: Path) -> str:
 
 def _inline(s: str) -> str:
     s = html.escape(s).replace("&lt;br&gt;", "<br>")
+    s = re.sub(r"\[([^\]]+)\]\((#[^)\s]+)\)", r'<a href="\2">\1</a>', s)  # internal links
     return re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", s)
 
 

@@ -118,14 +118,44 @@ def run_jobs(jobs: list[Job], out: Path, n_jobs: int = 1, quiet: bool = False) -
     return [rows[j.run_id] for j in jobs]
 
 
+def study_rows(folder: Path, studies: dict[str, Any],
+               rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The metrics of the runs a study lists under ``"runs"`` (run by this benchmark, so
+    current), for the figures drawn from them; runs already in ``rows`` are skipped."""
+    have = {r["run_id"] for r in rows}
+    out = []
+    for res in studies.values():
+        for rid in res.get("runs", []) if isinstance(res, dict) else []:
+            if rid not in have:
+                have.add(rid)
+                out.append(json.loads((folder / "runs" / f"{rid}.json").read_text())["metrics"])
+    return out
+
+
+def write_outputs(folder: Path, rows: list[dict[str, Any]], studies: dict[str, Any],
+                  quiet: bool = False) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """From finished runs and studies: ``studies.json`` (with the T3-T4 table), the figures,
+    ``claims.json``, ``report.md`` and ``report.html``. Returns ``(claims, figures)``."""
+    import bench.tar_studies
+    from bench.claims import evaluate_claims
+    from bench.figures import make_figures
+    from bench.report import write_report
+
+    studies = {**studies, "T3-T4": bench.tar_studies.t3_t4_table(rows)}
+    write_json(folder / "studies.json", studies)
+    figs = make_figures(folder, rows + study_rows(folder, studies, rows), quiet)
+    claims = evaluate_claims(rows, studies)
+    write_json(folder / "claims.json", claims)
+    write_report(folder, rows, claims, figs, studies)
+    return claims, figs
+
+
 def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
               only: list[str] | None = None) -> int:
     """Run the benchmark, write metrics, figures, claims and the report; print a summary."""
-    import bench.tar_studies
-    import bench.tune
-    from bench.claims import evaluate_claims, format_claims
-    from bench.figures import make_figures
-    from bench.report import write_report
+    import bench.tar_studies  # registers Tar's studies
+    import bench.tune  # noqa: F401  (registers the tuning studies)
+    from bench.claims import format_claims
     from bench.report_text import metrics_table
     from bench.studies import run_studies
 
@@ -135,12 +165,7 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
     n_cached = sum(r.pop("cached", False) for r in rows)
     write_metrics(folder, rows)
     studies = run_studies(folder, jobs, quiet, only)
-    studies["T3-T4"] = bench.tar_studies.t3_t4_table(rows)
-    write_json(folder / "studies.json", studies)
-    figs = make_figures(folder, rows, quiet)
-    claims = evaluate_claims(rows, studies)
-    write_json(folder / "claims.json", claims)
-    write_report(folder, rows, claims, figs, studies)
+    claims, figs = write_outputs(folder, rows, studies, quiet)
     if not quiet:
         print(metrics_table(r for r in rows if not r["group"].startswith(("B", "E", "G", "T"))))
         print()

@@ -56,6 +56,7 @@ def t1_study(folder: Path, jobs: int, quiet: bool) -> dict[str, Any]:
         lines.append(f"  {c:18s} t_conv = {tc if tc is not None else 'never'}"
                      f"{' (diverged)' if r['diverged'] else ''}")
     out["table"] = "\n".join(lines)
+    out["runs"] = [j.run_id for j in js]  # for the report's figures (T.3, T.4)
     return out
 
 
@@ -103,6 +104,13 @@ def t2_study(folder: Path, jobs: int, quiet: bool) -> dict[str, Any]:
     return out
 
 
+def _norm(xs: list[float | None]) -> float | None:
+    """Root-sum-square of a per-coordinate metric; None when a coordinate is not measured
+    (e.g. RMS over t ≥ 1 s of a run shorter than 1 s)."""
+    v = float(np.linalg.norm(np.array(xs, dtype=float)))
+    return v if np.isfinite(v) else None
+
+
 def t3_t4_table(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """T3 and T4 from the main runs (no extra simulation)."""
     ix = {r["run_id"]: r for r in rows}
@@ -110,7 +118,7 @@ def t3_t4_table(rows: list[dict[str, Any]]) -> dict[str, Any]:
     lines = ["T3: RMS error over t ≥ 1 s under the constant disturbance (rt-disturbance)"]
     for rid, r in ix.items():
         if rid.startswith("rt-disturbance__"):
-            v = None if r["diverged"] else float(np.sqrt(np.sum(np.array(r["rms_error_after_1s"]) ** 2)))
+            v = None if r["diverged"] else _norm(r["rms_error_after_1s"])
             out["T3"][r["controller"]] = v
             lines.append(f"  {r['controller']:18s} {v}")
     lines.append("T4: RMS error ratio rt-motor-friction / rt-equivalent, and experiments")
@@ -118,9 +126,10 @@ def t3_t4_table(rows: list[dict[str, Any]]) -> dict[str, Any]:
         if rid.startswith("rt-equivalent__"):
             c = r["controller"]
             f = ix.get(f"rt-motor-friction__{c}")
-            ok = f is not None and not f["diverged"] and not r["diverged"]
-            ratio = (float(np.linalg.norm(f["rms_error"]) / np.linalg.norm(r["rms_error"]))
-                     if ok else None)
+            nf = ne = None
+            if f is not None and not f["diverged"] and not r["diverged"]:
+                nf, ne = _norm(f["rms_error"]), _norm(r["rms_error"])
+            ratio = nf / ne if nf is not None and ne else None
             exp = {sc: (None if ix[f"{sc}__{c}"]["diverged"] else ix[f"{sc}__{c}"]["rms_error"][:2])
                    for sc in ("xy-exp-rigid-diagonal", "xy-exp-flex-circle")
                    if f"{sc}__{c}" in ix}

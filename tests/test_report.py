@@ -1,0 +1,291 @@
+"""The report builder: the figure catalogue, and report.md / report.html from a tiny real run.
+
+The tiny run drives the pipeline of ``make bench`` (``bench.suite.run_jobs`` then
+``bench.suite.write_outputs``, exactly what ``run_suite`` calls after its studies) on a few
+0.3-s jobs of chapters 3 and 5, a sweep of each, and Tar's comparisons.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from bench.claims import load_claims
+from bench.figures import catalogue, figure_specs
+from bench.results import write_metrics
+from bench.scenarios import SCENARIOS, SWEEPS
+from bench.suite import Job, run_jobs, sweep_run_id, write_outputs
+from bench.tar_studies import t1_study
+
+CLAIM_IDS = [c["id"] for c in load_claims()]
+
+
+def _seq(prefix: str, a: int, b: int) -> list[str]:
+    return [f"{prefix}.{i}" for i in range(a, b + 1)]
+
+
+#: the figure lists of the seed (WFW 91.044), chapters 3-5 and appendices B, E, G, H
+SEED_FIGURES = (_seq("3", 2, 22) + _seq("4", 3, 8) + _seq("5", 1, 24) + _seq("B", 1, 32)
+                + _seq("E", 1, 4) + _seq("G", 1, 2) + _seq("H", 1, 12))
+
+
+# =================================================================================================
+# the catalogue (no run)
+# =================================================================================================
+def test_catalogue_has_every_seed_figure_with_a_caption():
+    cat = {e.number: e for e in catalogue()}
+    missing = [n for n in SEED_FIGURES if n not in cat]
+    assert not missing, missing
+    for n in SEED_FIGURES:
+        assert cat[n].caption.strip(), n
+    tar = [e for e in cat.values() if e.number.startswith("T.")]
+    assert tar, "no Tar (T) comparison figure"
+    for e in tar:
+        assert e.caption.strip() and e.chapter == "tar" and len(e.runs) >= 2, e
+        ctrls = {r.rsplit("__", 1)[1] for r in e.runs}
+        assert ctrls & {"slotine_li_svd", "aid_svd", "slotine_li_int", "slotine_li_int_svd"}, e
+
+
+def test_catalogue_matches_the_registries():
+    """Every figure a scenario or sweep declares is catalogued once, with that source."""
+    cat = catalogue()
+    numbers = [e.number for e in cat]
+    assert len(numbers) == len(set(numbers))
+    by_number = {e.number: e for e in cat}
+    for reg in (*SCENARIOS.values(), *SWEEPS.values()):
+        for n in reg.figures:
+            assert by_number[n].source == reg.name, n
+
+
+def test_catalogue_quantities():
+    """A family: the error figures first, then one figure per estimate in order; the chapter-5
+    errors are the motor axes (report coordinates 0, 1 of x_motor, y_motor, x, y)."""
+    cat = {e.number: e for e in catalogue()}
+    assert [cat[n].quantity for n in ("3.2", "3.3", "3.4", "3.5")] == [
+        "desired:0", "desired:1", "desired_xy", "diagram"]
+    for reg in (*SCENARIOS.values(), *SWEEPS.values()):
+        if not reg.figures:
+            continue
+        qs = [cat[n].quantity for n in reg.figures]
+        errs = [q for q in qs if q.startswith("error:")]
+        thetas = [q for q in qs if q.startswith("theta:")]
+        assert qs == errs + thetas, reg.name
+        assert errs == [f"error:{i}" for i in range(len(errs))] and len(errs) == 2, reg.name
+        assert thetas == [f"theta:{i}" for i in range(len(thetas))], reg.name
+    assert cat["5.3"].quantity == "theta:0" and cat["H.12"].quantity == "theta:3"
+    assert cat["3.22"].quantity == "theta:4" and cat["B.32"].quantity == "theta:4"
+    # B.21-B.25: "both controllers" from 0 % initial estimates, not Kelly at 0 % vs 100 %
+    for n in _seq("B", 21, 25):
+        assert (cat[n].compare, cat[n].at) == ("controllers", 0.0), n
+    for n in _seq("B", 1, 20) + _seq("E", 1, 4) + _seq("G", 1, 2):
+        assert cat[n].compare == "values", n
+    chapters = {e.number: e.chapter for e in cat.values()}
+    assert {chapters[n] for n in [*_seq("4", 3, 8), "E.1", "E.2"]} == {"4"}
+    assert {chapters[n] for n in _seq("5", 1, 24) + _seq("H", 1, 12) + ["E.3", "E.4", "G.1"]} == {"5"}
+
+
+def test_specs_select_the_runs_present():
+    rows = [{"run_id": rid, "controller": rid.rsplit("__", 1)[1]} for rid in (
+        "xy-exp-rigid-diagonal__kelly", "xy-exp-rigid-diagonal__slotine_li",
+        sweep_run_id("B2-theta0", "theta0_fraction", 0.0, "kelly"),
+        sweep_run_id("B2-theta0", "theta0_fraction", 0.0, "slotine_li"),
+        sweep_run_id("B2-theta0", "theta0_fraction", 1.0, "kelly"),
+        sweep_run_id("E1-lambda", "lambda", 5.0, "kelly"),
+        sweep_run_id("E1-lambda", "lambda", 25.0, "kelly"))]
+    specs = {s.number: s for s in figure_specs(rows)}
+    assert sorted(specs, key=lambda n: (n[0], int(n.split(".")[1]))) == (
+        _seq("5", 1, 6) + _seq("B", 21, 25) + ["E.1", "E.2"])
+    assert [ln.run for ln in specs["5.4"].lines] == ["xy-exp-rigid-diagonal__kelly",
+                                                     "xy-exp-rigid-diagonal__slotine_li"]
+    assert [ln.run for ln in specs["B.21"].lines] == [rows[2]["run_id"], rows[3]["run_id"]]
+    assert [ln.label for ln in specs["E.1"].lines] == ["lambda = 5.0", "lambda = 25.0"]
+    assert specs["E.1"].lines[0].style != specs["E.1"].lines[1].style
+
+
+# =================================================================================================
+# a tiny real run
+# =================================================================================================
+_D = {"duration": 0.3}
+
+
+def _jobs() -> list[Job]:
+    js = [Job(f"{sc}__{c}", sc, c, _D, c, sc)
+          for sc in ("rt-equivalent", "xy-exp-rigid-diagonal") for c in ("kelly", "slotine_li")]
+    js += [Job(f"rt-disturbance__{c}", "rt-disturbance", c, _D, c, "rt-disturbance")
+           for c in ("slotine_li", "slotine_li_int")]
+    js += [Job(sweep_run_id("B2-theta0", "theta0_fraction", v, c), "rt-motor", c,
+               {**_D, "theta0_fraction": v}, f"{c} theta0_fraction={v}", "B2-theta0")
+           for v in (0.0, 1.0) for c in ("kelly", "slotine_li")]
+    js += [Job(sweep_run_id("G1-lambda", "lambda", v, "kelly"), "xy-exp-rigid-diagonal", "kelly",
+               {**_D, "lambda": v}, f"kelly lambda={v}", "G1-lambda") for v in (10.0, 20.0)]
+    return js
+
+
+#: in catalogue order (figures.toml)
+EXPECTED_FIGURES = (_seq("3", 2, 10) + _seq("5", 1, 6) + _seq("B", 21, 25) + ["G.1", "G.2"]
+                    + ["T.1", "T.2", "T.3", "T.4"])
+#: in report order (by section: chapter 3 with appendix B, chapter 5 with G, Tar)
+REPORT_ORDER = (_seq("3", 2, 10) + _seq("B", 21, 25) + _seq("5", 1, 6) + ["G.1", "G.2"]
+                + ["T.1", "T.2", "T.3", "T.4"])
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny")
+    rows = run_jobs(_jobs(), out, 1, quiet=True)
+    assert not any(r.pop("cached") for r in rows)
+    write_metrics(out, rows)
+    # the real T1 study (four 3-s runs of its own, not in `rows`): its runs feed T.3 and T.4
+    studies = {"T1-convergence": t1_study(out, 1, True)}
+    claims, figs = write_outputs(out, rows, studies, quiet=True)
+    return out, rows, claims, figs
+
+
+def _md_tables(md: str) -> list[list[list[str]]]:
+    """The Markdown tables as lists of rows of cells (escaped pipes kept inside cells)."""
+    tables, cur = [], None
+    for line in md.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
+            if all(re.fullmatch(r"-+", c) for c in cells):
+                continue
+            if cur is None:
+                cur = []
+                tables.append(cur)
+            cur.append(cells)
+        else:
+            cur = None
+    return tables
+
+
+def test_outputs_written(tiny):
+    out, _rows, claims, figs = tiny
+    for name in ("report.md", "report.html", "claims.json", "studies.json", "metrics.json",
+                 "metrics.csv"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    assert [f["number"] for f in figs] == EXPECTED_FIGURES
+    assert [c["id"] for c in json.loads((out / "claims.json").read_text())] == CLAIM_IDS
+    st = json.loads((out / "studies.json").read_text())
+    assert "T3-T4" in st and st["T1-convergence"]["runs"] == [
+        f"T1__rt-equivalent__{c}" for c in ("slotine_li", "slotine_li_svd", "aid", "aid_svd")]
+    md = (out / "report.md").read_text()
+    assert "### T1-convergence" in md and "### T3-T4" in md
+    t1 = next(c for c in claims if c["id"] == "T1")  # measured on the study's real runs
+    assert t1["checks"][0]["holds"] is not None
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_markdown_figures_exist(tiny):
+    out, _, _, figs = tiny
+    md = (out / "report.md").read_text()
+    refs = re.findall(r"!\[([^\]]*)\]\(([^)]+)\)", md)
+    assert [alt for alt, _ in refs] == [f"Fig. {n}" for n in REPORT_ORDER]
+    for _, path in refs:
+        p = out / path
+        assert p.is_file() and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", path
+    assert {out / p for _, p in refs} == set((out / "figures").glob("*.png"))
+    for f in figs:  # captions next to the image: the seed's wording and the source
+        assert f"**Fig. {f['number']}** — {f['caption']}" in md
+    assert "**Fig. 5.3** — estimate θ1 (xy-exp-rigid-diagonal)" in md
+    assert "**Fig. B.21** — error radius of both controllers (B2-theta0)" in md
+    # each figure in its chapter's section; Tar's in the Tar section
+    sections = re.split(r"^## ", md, flags=re.M)
+    where = {n: next(s.split("\n", 1)[0] for s in sections if f"**Fig. {n}**" in s)
+             for n in EXPECTED_FIGURES}
+    assert {where[n][:9] for n in _seq("3", 2, 10) + _seq("B", 21, 25)} == {"Chapter 3"}
+    assert {where[n][:9] for n in [*_seq("5", 1, 6), "G.1", "G.2"]} == {"Chapter 5"}
+    assert {where[n][:4] for n in ("T.1", "T.2", "T.3", "T.4")} == {"Tar,"}
+
+
+def test_html_self_contained(tiny):
+    out, *_ = tiny
+    h = (out / "report.html").read_text()
+    srcs = re.findall(r'\bsrc\s*=\s*["\']([^"\']*)["\']', h)
+    hrefs = re.findall(r'\bhref\s*=\s*["\']([^"\']*)["\']', h)
+    assert len(srcs) == len(EXPECTED_FIGURES)
+    for s in srcs:
+        assert s.startswith("data:image/png;base64,"), s[:60]
+        assert base64.b64decode(s.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    ids = re.findall(r'\bid\s*=\s*["\']([^"\']*)["\']', h)
+    assert len(ids) == len(set(ids)), "duplicate ids"
+    assert hrefs, "the contents links"
+    for ref in hrefs:
+        assert ref.startswith("#"), f"link out of the file: {ref}"
+        assert ref[1:] in ids, f"no anchor {ref}"
+    assert not re.search(r"<(link|script|iframe)\b", h)
+    assert "url(" not in h
+
+
+def test_markdown_anchors_match_headings(tiny):
+    out, *_ = tiny
+    from bench.report import slug
+
+    md = (out / "report.md").read_text()
+    heads = {slug(m) for m in re.findall(r"^#+ (.+)$", md, flags=re.M)}
+    links = re.findall(r"\]\((#[^)]+)\)", md)
+    assert {"#claims", "#studies"} <= set(links)
+    assert all(link[1:] in heads for link in links), links
+
+
+def test_claims_table_md_and_html(tiny):
+    out, _, claims, _ = tiny
+    md = (out / "report.md").read_text()
+    table = next(t for t in _md_tables(md) if t[0][:4] == ["id", "source", "claim", "verdict"])
+    assert all(len(r) == 5 for r in table), [len(r) for r in table]  # |θ̂ − θ| kept in its cell
+    assert [r[0] for r in table[1:]] == CLAIM_IDS
+    for r, c in zip(table[1:], claims, strict=True):
+        assert r[3] == f"**{c['verdict']}**"
+        assert r[2] == c["wording"]
+        assert r[4].count("<br>") == len(c["checks"]) - 1
+    assert "max |θ̂ − θ|/θ at 3 s, Kelly (< 5 %)" in table[1][4]
+
+    h = (out / "report.html").read_text()
+    first = h.split("<table>", 1)[1].split("</table>", 1)[0]
+    trs = re.findall(r"<tr>(.*?)</tr>", first, flags=re.S)
+    cells = [re.findall(r"<t[dh]>(.*?)</t[dh]>", tr, flags=re.S) for tr in trs]
+    assert cells[0] == ["id", "source", "claim", "verdict", "measured"]
+    assert all(len(c) == 5 for c in cells)
+    assert [c[0] for c in cells[1:]] == CLAIM_IDS
+    assert [re.sub(r"</?b>", "", c[3]) for c in cells[1:]] == [c["verdict"] for c in claims]
+    assert "max |θ̂ − θ|/θ at 3 s" in cells[1][4]
+    # a run too short for t ≥ 1 s: C2 cannot be measured, and the report says why
+    c2 = cells[CLAIM_IDS.index("C2") + 1]
+    assert c2[3] == "<b>not evaluated</b>" and "n/a: " in c2[4]
+
+
+def test_scenario_tables(tiny):
+    out, rows, _, _ = tiny
+    md = (out / "report.md").read_text()
+    for sc in ("rt-equivalent", "xy-exp-rigid-diagonal", "rt-disturbance"):
+        assert f"### {sc} (" in md
+    tables = [t for t in _md_tables(md) if t[0][0] == "controller"]
+    assert [[r[0] for r in t[1:]] for t in tables] == [
+        ["kelly", "slotine_li"], ["slotine_li", "slotine_li_int"], ["kelly", "slotine_li"]]
+    assert all(len(r) == 7 for t in tables for r in t)
+    r0 = next(r for r in rows if r["run_id"] == "rt-equivalent__kelly")
+    assert f"r={r0['rms_error'][0]:.3g}" in tables[0][1][1]
+
+
+def test_report_without_figures_or_rows(tmp_path):
+    """Claims only (no runs): the report is still written and self-consistent."""
+    from bench.claims import evaluate_claims
+    from bench.report import write_report
+
+    write_report(tmp_path, [], evaluate_claims([], {}), [], {})
+    md = (tmp_path / "report.md").read_text()
+    assert [r[0] for r in _md_tables(md)[0][1:]] == CLAIM_IDS
+    assert "![" not in md and "## Chapter" not in md
+    h = (tmp_path / "report.html").read_text()
+    ids = set(re.findall(r'id="([^"]*)"', h))
+    assert all(ref[1:] in ids for ref in re.findall(r'href="([^"]*)"', h))
+
+
+def test_figure_files_are_named_by_number(tiny):
+    out, _, _, figs = tiny
+    for f in figs:
+        assert f["file"] == f"figures/fig_{f['number']}.png"
+        assert Path(out, f["file"]).stat().st_size > 5000  # a drawn figure, not an empty canvas
