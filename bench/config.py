@@ -117,6 +117,7 @@ def _coerce(name: str, key: Key, value: Any) -> Any:
             if isinstance(value, bool) or value in (0, 1):
                 return bool(value)
             raise TypeError
+        v: Any
         if k == "int":
             if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
                 raise TypeError

@@ -138,7 +138,7 @@ class _Sensing:
 _HUGE = 1e100
 #: samples between two vectorised divergence checks of the records (a check is exact: it
 #: finds the first diverged sample of the block, so the block size changes no result)
-_CHECK_EVERY = 16
+_CHECK_EVERY = 32
 _RESET_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 
@@ -221,7 +221,8 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
 
     # preallocated records; X[k] is the controller state before sample k's update
     ideal = sensing.obs is None
-    Q, QD, U, TAU = (np.zeros((N, n)) for _ in range(4))
+    Q, QD, U = (np.zeros((N, n)) for _ in range(3))
+    TAU = U if delay == 0 else np.zeros((N, n))  # the law's output (U is it after the delay)
     QH, QDH = (Q, QD) if ideal else (np.zeros((N, n)), np.zeros((N, n)))
     X = np.zeros((N + 1, x.size))
     X[0] = x
@@ -231,9 +232,15 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
     # a MuJoCo instability (bad qpos/qvel/qacc) resets the simulation: its clock falls behind
     t_min = [(k + 1) * ts - 0.5 * dt for k in range(N)]
     acc_engine = use_acc == "engine"
+    read_acc = acc_engine and ctrl.needs_acceleration  # q̈ is read only for a law that uses it
     law, push, write, step = ctrl.law, line.push, plant.write, mujoco.mj_step
     update = plant.update if plant.has_update else None
     direct = plant.direct
+    # live views of the engine's buffers (MjData's arrays do not move while it exists)
+    qpos_live, qvel_live, ctrl_live = d.qpos, d.qvel, d.ctrl
+    # the reference of t_{k+a} as lists of rows (list indexing is cheaper than array indexing)
+    t_list = t_all[a:].tolist()
+    Rq_rows, Rqd_rows, Rqdd_rows = list(Rq[a:]), list(Rqd[a:]), list(Rqdd[a:])
 
     def q_rows(k0: int, k1: int) -> Array:
         """Recorded positions q of samples k0 .. k1-1."""
@@ -243,13 +250,14 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
     with np.errstate(all="ignore"):
         for k in range(N):
             qrow, vrow = QPOS[k], QVEL[k]
-            qrow[:], vrow[:] = d.qpos, d.qvel
+            qrow[:], vrow[:] = qpos_live, qvel_live
+            qdd: Array | None
             if direct is None:
                 q, qd, qdd = plant.read(d)
                 Q[k], QD[k] = q, qd
             else:  # views of this sample's records (they never change afterwards)
                 q, qd = qrow[direct[0]], vrow[direct[1]]
-                qdd = d.qacc[direct[1]].copy() if acc_engine else None
+                qdd = d.qacc[direct[1]].copy() if read_acc else None
             if ideal:
                 qh, qdh, qddh = q, qd, (qdd if acc_engine else None)
             else:
@@ -262,7 +270,7 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
                 )
                 QH[k], QDH[k] = qh, qdh
             try:
-                tau, xdot = law(t_all[k + a], qh, qdh, qddh, Rq[k + a], Rqd[k + a], Rqdd[k + a], x)
+                tau, xdot = law(t_list[k], qh, qdh, qddh, Rq_rows[k], Rqd_rows[k], Rqdd_rows[k], x)
             except (AdaptiveBenchError, np.linalg.LinAlgError, FloatingPointError) as exc:
                 # a law that cannot be evaluated (e.g. a singular estimated inertia) ends the
                 # run like a divergence: recorded with time and reason, never raised
@@ -274,12 +282,16 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
                 k_end = hit[0] + 1
                 diverged = {"time": float(t_all[hit[0]]), "reason": hit[1]}
                 break
-            x = x + ts * xdot
-            X[k + 1] = x
-            TAU[k] = tau
-            u_prev = tau if delay == 0 else push(tau)
-            U[k] = u_prev
-            write(d, u_prev)
+            x = X[k + 1] = x + ts * xdot
+            if delay == 0:
+                u_prev = U[k] = tau
+            else:
+                TAU[k] = tau
+                u_prev = U[k] = push(tau)
+            if direct is None:
+                write(d, u_prev)
+            else:
+                ctrl_live[:] = u_prev
             if update is not None:
                 update(d)
             step(m, d, nstep)

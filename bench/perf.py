@@ -69,8 +69,13 @@ def measure(scenario: str, controller: str, overrides: dict[str, Any], repeat: i
     cfg = get_scenario(scenario).effective(overrides)
     calls = _count_pin_calls(cfg, controller)
     run_episode(cfg, controller)  # warm-up
-    th = min(run_episode(cfg, controller).wall_time_s for _ in range(repeat))
-    tf = min(floor_time(cfg, controller, round(calls)) for _ in range(repeat))
+    floor_time(cfg, controller, round(calls))
+    # interleaved, so that a burst of load on the machine hits both sides alike
+    hs, fs = [], []
+    for _ in range(repeat):
+        hs.append(run_episode(cfg, controller).wall_time_s)
+        fs.append(floor_time(cfg, controller, round(calls)))
+    th, tf = min(hs), min(fs)
     return {"scenario": scenario, "controller": controller, "Ts": cfg["control_period"],
             "pin_calls": calls, "harness_s": th, "floor_s": tf, "ratio": th / tf,
             "rtf": cfg["duration"] / th}

@@ -13,7 +13,7 @@ without measured acceleration (NOTES item 8) through :math:`w = v + \\dot q_e`:
 
 .. math::
 
-    \\dot w = -\\lambda w + (\\lambda - K_v)\\dot q_e - K_p q_e, \\qquad w(0) = \\dot q_e(0),
+    \\dot w = \\dot v + \\ddot q_e = -\\lambda v - K_v\\dot q_e - K_p q_e, \\qquad w(0) = \\dot q_e(0),
 
 so that :math:`v = w - \\dot q_e` and :math:`v(0) = 0`. With the Christoffel :math:`C`,
 :math:`\\Phi = Y(q, \\dot q, \\dot q - v, a)` (see :mod:`controllers.model`).
@@ -34,8 +34,9 @@ class Kelly(Controller):
     def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__(*args, **kwargs)
         # constants of eqs. 2.3 and 2.5, evaluated once (off the hot path)
-        self._lam_kv = self.gains.lam - self.kv
+        self._neg_lam = -float(self.gains.lam)
         self._neg_gamma_inv = -np.asarray(self.gains.gamma_inv, dtype=float)
+        self._no_adapt = np.zeros(self.p)
 
     def n_extra(self) -> int:
         return self.n  # the filter state w
@@ -48,13 +49,14 @@ class Kelly(Controller):
         p = self.p
         theta, w = x[:p], x[p:]
         qe, qde = ref_q - q, ref_qd - qd
+        fb = self.kv * qde + self.kp * qe  # K_v q̇e + K_p qe
         v = w - qde  # v = w − q̇e
-        a = ref_qdd + self.kv * qde + self.kp * qe
+        a = ref_qdd + fb
         Phi = self.model.Y(q, qd, qd - v, a)  # eq. 2.4, Φ θ̂ = Ĥ a + Ĉ(q̇ − v) + ĝ (+ friction)
         tau = Phi.dot(theta)
-        theta_dot = self._neg_gamma_inv * Phi.T.dot(v)  # eq. 2.5
-        w_dot = self._lam_kv * qde - self.gains.lam * w - self.kp * qe  # eq. 2.3 via NOTES 8
-        return tau, np.concatenate((self._adapt(theta_dot), w_dot))
+        theta_dot = self._neg_gamma_inv * v.dot(Phi)  # eq. 2.5, −Γ⁻¹ Φᵀ v
+        w_dot = self._neg_lam * v - fb  # eq. 2.3 as ẇ = v̇ + q̈e = −λv − K_v q̇e − K_p qe
+        return tau, np.concatenate((theta_dot if self.adapt else self._no_adapt, w_dot))
 
     def filter_v(self, x: Array, qd: Array, ref_qd: Array) -> Array:
         """Kelly's accuracy measure :math:`v` from the state (for logging and tests)."""

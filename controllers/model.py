@@ -77,6 +77,17 @@ class FrictionColumn:
     kind: str
 
 
+def _as_slice(idx: NDArray[np.integer]) -> slice | NDArray[np.integer]:
+    """An index array as the equivalent slice when it is an arithmetic progression."""
+    idx = np.asarray(idx, dtype=int)
+    if len(idx) > 1:
+        step = int(idx[1] - idx[0])
+        if step != 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
+            stop = int(idx[-1] + step)
+            return slice(int(idx[0]), None if stop < 0 else stop, step)
+    return idx
+
+
 class RegressorModel(ABC):
     """A model linear in its parameters, in controller coordinates (report order)."""
 
@@ -180,6 +191,8 @@ class PinocchioModel(RegressorModel):
             np.array_equal(self._pin_of_rep, np.arange(self.n)) and np.all(self._s == 1.0)
         )
         self._unit = bool(np.all(self._s == 1.0))
+        # the same permutations as slices where possible (views are cheaper than takes)
+        self._perm, self._rows = _as_slice(self._rep_at_pin), _as_slice(self._pin_of_rep)
         # rows: report row i = pin row _pin_of_rep[i] / s_i, as one n × n matrix
         self._P = np.zeros((self.n, self.n))
         self._P[np.arange(self.n), self._pin_of_rep] = 1.0 / self._s
@@ -265,14 +278,21 @@ class PinocchioModel(RegressorModel):
         is one product with the column map :math:`S` (¼ included); the friction columns
         (:math:`+\\mathrm{sign}(\\dot q_i)`, :math:`+\\dot q_i`) are written in place.
         """
-        reg, pm, pd, tp = self._reg, self.pmodel, self.pdata, self._to_pin
-        qp = tp(q)
-        Yd = reg(pm, pd, qp, tp(qd + qdr), tp(4.0 * qddr)) - reg(pm, pd, qp, tp(qd - qdr), self._z)
+        reg, pm, pd, z = self._reg, self.pmodel, self.pdata, self._z
+        vp, vm, a4 = qd + qdr, qd - qdr, 4.0 * qddr
+        if not self._identity:  # to Pinocchio's order (and units)
+            pp = self._perm
+            if self._unit:
+                q, vp, vm, a4 = q[pp], vp[pp], vm[pp], a4[pp]
+            else:
+                inv = self._inv_s_pin
+                q, vp, vm, a4 = q[pp] * inv, vp[pp] * inv, vm[pp] * inv, a4[pp] * inv
+        Yd = reg(pm, pd, q, vp, a4) - reg(pm, pd, q, vm, z)
         if self._has_gravity:
-            Yd += 4.0 * reg(pm, pd, qp, self._z, self._z)
+            Yd += 4.0 * reg(pm, pd, q, z, z)
         Y = Yd.dot(self._S4)  # ndarray.dot: the cheapest product for these small matrices
         if not self._identity:
-            Y = Y[self._pin_of_rep] if self._unit else self._P.dot(Y)
+            Y = Y[self._rows] if self._unit else self._P.dot(Y)
         if self.friction:
             v = qd[self._fc]
             Y[self._fc, self._fj] = np.where(self._coul, np.sign(v), v)

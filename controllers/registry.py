@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 from controllers.errors import AdaptiveBenchError
+
+if TYPE_CHECKING:  # the base module imports this registry's users, not the registry
+    from controllers.base import Controller
 
 T = TypeVar("T")
 
 #: name -> controller class
-CONTROLLERS: dict[str, type] = {}
+CONTROLLERS: dict[str, type[Controller]] = {}
 
 
 class UnknownControllerError(AdaptiveBenchError, KeyError):
@@ -33,7 +36,7 @@ def register(name: str) -> Callable[[T], T]:
     return deco
 
 
-def get(name: str) -> type:
+def get(name: str) -> type[Controller]:
     """Return the controller class registered as ``name``."""
     try:
         return CONTROLLERS[name]

@@ -27,5 +27,5 @@ class SlotineLi(Controller):
         Y = self.model.Y(q, qd, qdr, qddr)  # eq. 2.7
         theta = x[: self.p]
         tau = Y.dot(theta) - kd * s  # eq. 2.6
-        theta_dot = -g.gamma_inv * Y.T.dot(s)  # eq. 2.8
+        theta_dot = -g.gamma_inv * s.dot(Y)  # eq. 2.8, −Γ⁻¹ Yᵀ s
         return tau, self._adapt(theta_dot)

@@ -96,8 +96,9 @@ class Plant(ABC):
     #: True when :meth:`update` must be called before every control period
     has_update: bool = False
     #: ``(qpos index, qvel index)`` when the controller coordinates are plain engine
-    #: coordinates, ``q = qpos[i]`` and ``q̇ = qvel[j]`` (lets the harness read them as views of
-    #: its records); None when :meth:`read` computes them
+    #: coordinates, ``q = qpos[i]``, ``q̇ = qvel[j]`` and the input is ``ctrl = u`` (lets the
+    #: harness read them as views of its records and write ``ctrl`` directly); None when
+    #: :meth:`read` and :meth:`write` compute them
     direct: tuple[slice | Array, slice | Array] | None = None
 
     def __init__(
