@@ -3,7 +3,8 @@
 A claim is data: id, source, the seed's wording, and checks. Each check names a measured
 *quantity* — a function registered here with :func:`quantity` — and a rule (``<``, ``>``,
 ``between``). Verdicts: every check holds → ``reproduced``; some → ``partly``; none →
-``not reproduced``; a quantity that cannot be measured → ``not evaluated``.
+``not reproduced``; a quantity that cannot be measured → ``not evaluated``, unless a measured
+check of the same claim fails (a failure is never hidden behind missing data).
 """
 
 from __future__ import annotations
@@ -53,14 +54,18 @@ def check(value: float, op: str, lo: float, hi: float | None = None) -> bool:
 
 
 def verdict(results: list[bool | None]) -> str:
-    """Combine check results (None = not measured) into a verdict."""
-    if not results or any(r is None for r in results):
+    """Combine check results (None = not measured) into a verdict.
+
+    A failing check is never hidden behind a missing one: with some checks unmeasured the
+    verdict is ``not reproduced`` / ``partly`` when a measured check fails, and
+    ``not evaluated`` only when every measured check holds (or nothing was measured).
+    """
+    measured = [r for r in results if r is not None]
+    if not measured:
         return "not evaluated"
-    if all(results):
-        return "reproduced"
-    if any(results):
-        return "partly"
-    return "not reproduced"
+    if not all(measured):
+        return "partly" if any(measured) else "not reproduced"
+    return "reproduced" if len(measured) == len(results) else "not evaluated"
 
 
 def evaluate_claims(
@@ -359,9 +364,10 @@ def _t1(st: dict, orth: str, svd: str) -> float:
     if not s:
         raise Missing("T1 study not run")
     a, b = s[orth]["t_conv"], s[svd]["t_conv"]
-    if a is None or b is None:
-        raise Missing(f"{orth if a is None else svd} never converged")
-    return div(a, b)
+    if a is None and b is None:
+        raise Missing(f"neither {orth} nor {svd} converged within the run")
+    # a tuning that never converges takes "infinitely long"
+    return div(math.inf if a is None else a, math.inf if b is None else b)
 
 
 @quantity("T1_speedup_sl")

@@ -131,13 +131,22 @@ def config_hash(cfg: dict[str, Any], controller: str, version: str) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+#: modules that only present results (claims, report, plots, video, perf): editing them does
+#: not change a run, so it does not invalidate the cache
+PRESENTATION = frozenset(
+    f"bench/{m}.py"
+    for m in ("claims", "report", "report_text", "figures", "plots", "video", "video_cli", "perf")
+)
+
+
 def code_version() -> str:
     """Hash of the source files that determine results (Python, MJCF)."""
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for sub in ("bench", "controllers", "mjcf"):
         for p in sorted((root / sub).rglob("*")):
-            if p.suffix in (".py", ".xml") and p.is_file():
-                h.update(p.relative_to(root).as_posix().encode())
+            rel = p.relative_to(root).as_posix()
+            if p.suffix in (".py", ".xml") and p.is_file() and rel not in PRESENTATION:
+                h.update(rel.encode())
                 h.update(p.read_bytes())
     return h.hexdigest()[:16]

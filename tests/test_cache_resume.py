@@ -222,3 +222,17 @@ def test_changed_code_version_recomputes(tmp_path, monkeypatch):
     from bench.results import code_version
 
     assert code_version() == code_version() and len(code_version()) == 16
+
+
+def test_code_version_ignores_presentation_modules_only():
+    """The cache key covers the code that makes a run; the presentation modules it leaves out
+    exist (the list cannot rot silently) and include none that a run executes."""
+    from bench import results
+
+    root = Path(results.__file__).resolve().parents[1]
+    for rel in results.PRESENTATION:
+        assert (root / rel).is_file(), rel
+    run_path = {"bench/harness.py", "bench/metrics.py", "bench/robots.py", "bench/scenarios.py",
+                "bench/config.py", "bench/sensing.py", "bench/observers.py", "bench/suite.py"}
+    assert not (run_path & results.PRESENTATION)
+    assert results.code_version() == results.code_version()

@@ -453,6 +453,8 @@ def test_all_good_and_all_bad_on_one_dataset():
 @pytest.mark.parametrize(("results", "expected"), [
     ([True, True], "reproduced"), ([True, False], "partly"), ([False, False], "not reproduced"),
     ([True, None], "not evaluated"), ([None], "not evaluated"), ([], "not evaluated"),
+    # a measured failure is never hidden behind an unmeasured check
+    ([False, None], "not reproduced"), ([True, False, None], "partly"),
 ])
 def test_verdict_combination(results, expected):
     assert C.verdict(results) == expected
@@ -601,10 +603,16 @@ def test_c5c_chattering_at_lowest_frequency():
 
 def test_t1_never_converged_and_instant_convergence():
     lab = _build({"T1_speedup_sl": 2.0, "T1_speedup_aid": 2.0})
+    # the SVD tuning never converges, the orthodox one does: "infinitely slower", ratio 0
     lab.studies["T1-convergence"]["aid_svd"]["t_conv"] = None
     c = lab.evaluate()["T1"]
-    assert c["verdict"] == "not evaluated"
-    assert "aid_svd never converged" in c["checks"][1]["missing"]
+    assert c["checks"][1]["value"] == 0.0 and c["checks"][1]["holds"] is False
+    assert c["verdict"] == "partly"
+    # neither converges: no ratio to form; the other check holds, so not evaluated
+    lab.studies["T1-convergence"]["aid"]["t_conv"] = None
+    c = lab.evaluate()["T1"]
+    assert c["checks"][1]["holds"] is None and c["verdict"] == "not evaluated"
+    assert "neither aid nor aid_svd converged" in c["checks"][1]["missing"]
     lab.studies["T1-convergence"]["aid_svd"]["t_conv"] = 0.0  # SVD converged at once: ∞ speed-up
     c = lab.evaluate()["T1"]
     assert c["checks"][1]["value"] == math.inf and c["verdict"] == "reproduced"
