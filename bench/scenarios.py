@@ -140,7 +140,8 @@ scenario("rt-equivalent-8ms", "91.044 §3.4.1 at T_s = 8 ms", (),
 # 61 N m), large enough to leave a visible steady error with proportional feedback. Exact
 # initial estimates, adaptation off: the disturbance is the only model error.
 scenario("rt-disturbance", "Tar §4.5.2", (),
-         "rt-equivalent with a constant unmodelled disturbance (F, M) = (20 N, 10 N m)",
+         "rt-equivalent with a constant unmodelled disturbance (F, M) = (20 N, 10 N m); exact "
+         "parameters, adaptation off (isolates the integral action)",
          **{**_RT, "duration": 4.0}, variant="equivalent", disturbance=[20.0, 10.0],
          theta0_fraction=1.0, adapt=False, **{"lambda": 25.0})
 
