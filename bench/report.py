@@ -8,7 +8,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from bench.report_text import _fmt
+from bench.report_text import _fmt, status_text
 from bench.results import atomic_write_text
 
 CHAPTERS = {
@@ -52,7 +52,7 @@ def _row_md(r: dict[str, Any]) -> str:
     th = ", ".join(_fmt(v, ".4g") for v in r["theta_hat_final"])
     fl = ", ".join(_fmt(v, ".2g") for v in r["theta_fluct"])
     ef = ", ".join(_fmt(v, ".3g") for v in r["rms_effort"])
-    st = f"diverged at {r['diverged_at']:.3f} s: {r['diverged_reason']}" if r["diverged"] else "ok"
+    st = status_text(r)
     cells = [r["controller"], rms, mx, th, fl, ef, st]
     return "| " + " | ".join(_cell(c) for c in cells) + " |"
 

@@ -289,3 +289,18 @@ def test_figure_files_are_named_by_number(tiny):
     for f in figs:
         assert f["file"] == f"figures/fig_{f['number']}.png"
         assert Path(out, f["file"]).stat().st_size > 5000  # a drawn figure, not an empty canvas
+
+
+@pytest.mark.parametrize(("row", "expected"), [
+    ({"diverged": True, "diverged_at": 0.808, "diverged_reason": "tracking error beyond 10",
+      "rms_effort": [1.0, 2.0]}, "diverged at 0.808 s: tracking error beyond 10"),
+    ({"diverged": False, "rms_effort": [0.0, 0.0]}, "ok, but zero input throughout"),
+    ({"diverged": False, "rms_effort": [0.0, 1e-12]}, "ok"),
+    ({"diverged": False, "rms_effort": [None, None]}, "ok"),
+])
+def test_status_text(row, expected):
+    """A run whose controller never acted is not shown as a plain 'ok'."""
+    from bench.report_text import status_text
+
+    got = status_text(row)
+    assert got.startswith(expected) and (expected != "ok" or got == "ok")
