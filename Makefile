@@ -27,7 +27,7 @@ perf: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/mypy controllers/base.py controllers/model.py bench/harness.py bench/config.py bench/timing.py
+	$(BIN)/mypy controllers bench
 
 video: $(STAMP)
 	MUJOCO_GL=egl $(BIN)/python -m bench video rt-motor --controller kelly --compare slotine_li --out $(OUT)/videos/rt-motor.mp4

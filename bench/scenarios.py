@@ -77,11 +77,15 @@ SWEEPS: dict[str, Sweep] = {}
 
 
 def scenario(
-    name: str, section: str, figures: tuple[str, ...], description: str,
-    by_controller: dict[str, dict[str, Any]] | None = None, **config: Any
+    name: str, section: str, figures: tuple[str, ...], description: str, **config: Any
 ) -> Scenario:
-    """Register a scenario (its configuration is validated now)."""
-    sc = Scenario(name, section, figures, description, config, by_controller or {})
+    """Register a scenario (its configuration is validated now).
+
+    ``by_controller={name: {key: value}}`` among the keywords gives per-controller overrides;
+    every other keyword is a configuration key.
+    """
+    by_controller: dict[str, dict[str, Any]] = config.pop("by_controller", None) or {}
+    sc = Scenario(name, section, figures, description, config, by_controller)
     sc.effective()
     for c in sc.by_controller:
         sc.effective(controller=c)
@@ -203,9 +207,9 @@ for _table, _figs in (("rigid", {"diagonal": ("5.1", "5.2", "5.3", "5.4", "5.5",
                  by_controller=_byc, **_XY5,
                  variant="rigid" if _table == "rigid" else "flexible",
                  trajectory=f"xy_{_path}_5", omega0=_W_RIGID, **{"lambda": _lam})
-for _path, _figs in (("diagonal", ("H.1", "H.2", "H.3", "H.4", "H.5", "H.6")),
-                     ("circle", ("H.7", "H.8", "H.9", "H.10", "H.11", "H.12"))):
-    scenario(f"xy-exp-rigid-{_path}-25", "91.044 App. H", _figs,
+for _path, _hfigs in (("diagonal", ("H.1", "H.2", "H.3", "H.4", "H.5", "H.6")),
+                      ("circle", ("H.7", "H.8", "H.9", "H.10", "H.11", "H.12"))):
+    scenario(f"xy-exp-rigid-{_path}-25", "91.044 App. H", _hfigs,
              f"rigid XY-table experiment, {_path}, 25 % initial estimates",
              **{**_XY5, "theta0_fraction": 0.25}, variant="rigid",
              trajectory=f"xy_{_path}_5", omega0=_W_RIGID,

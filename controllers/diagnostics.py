@@ -18,6 +18,8 @@ disturbances) the residual measures the departure.
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import numpy as np
 
 from controllers.base import Array, Controller
@@ -48,7 +50,7 @@ def t2_sides(ctrl: Controller, theta: Array, q: Array, qd: Array, ref_q: Array,
     if ctrl.name not in T2_CONTROLLERS:
         raise ControllerError(f"T2 is defined for {T2_CONTROLLERS}, not '{ctrl.name}'")
     if getattr(ctrl, "integrating", False):
-        r, v, vd = ctrl.metric(q, qd, ref_q, ref_qd, ref_qdd, x)  # (S, v̆, dv̆/dt)
+        r, v, vd = cast(Any, ctrl).metric(q, qd, ref_q, ref_qd, ref_qdd, x)  # (S, v̆, dv̆/dt)
     else:
         Lam = ctrl.Lam
         v, vd = ref_qd + Lam * (ref_q - q), ref_qdd + Lam * (ref_qd - qd)
