@@ -103,7 +103,9 @@ def run_jobs(jobs: list[Job], out: Path, n_jobs: int = 1, quiet: bool = False) -
     """Run jobs (cached, in ``n_jobs`` processes) with a progress bar; rows in job order."""
     version = code_version()
     rows: dict[str, dict[str, Any]] = {}
-    bar = tqdm(total=len(jobs), desc="runs", disable=quiet, file=sys.stderr, unit="run")
+    # disable=None: no bar when stderr is not a terminal (logs, CI); --quiet: never
+    bar = tqdm(total=len(jobs), desc="runs", disable=True if quiet else None, file=sys.stderr,
+               unit="run")
     if n_jobs <= 1:
         for j in jobs:
             rows[j.run_id] = _execute(j, str(out), version)

@@ -54,7 +54,7 @@ def video_command(args: Any) -> int:
     plant = robot.plant(cfg)
     path = desired_world_path(plant, eps[0].ref_q)
     out = Path(args.out or f"results/videos/{sc.name}__{'_vs_'.join(names)}.mp4")
-    bar = tqdm(desc=f"video {out.name}", unit="frame", disable=args.quiet)
+    bar = tqdm(desc=f"video {out.name}", unit="frame", disable=True if args.quiet else None)
 
     def progress(i: int, total: int) -> None:
         bar.total = total
