@@ -64,6 +64,28 @@ def test_same_configuration_same_numbers(scenario):
     assert not bad
 
 
+def test_shared_models_and_data_leave_no_trace():
+    """Plants share compiled models and one MjData per model (bench.plants.base): a run is
+    bit-identical whether it comes first in the process or after runs of other scenarios on
+    the same model, and the harmonic-friction plant (which rewrites friction every period)
+    works on its own copy, leaving the shared model as compiled."""
+    from bench.plants.base import load_model, shared_model
+    from bench.plants.xy_table import SCENES, _with_motor_lag
+
+    cfg_a = get_scenario("xy-exp-flex-diagonal").effective({"duration": 0.3})
+    first = run_episode(cfg_a, "kelly")
+    for other in ("xy-sim", "xy-exp-flex-circle", "xy-sim-circle"):
+        run_episode(get_scenario(other).effective({"duration": 0.3}), "slotine_li")
+    again = run_episode(cfg_a, "kelly")
+    for key in ("q", "qd", "u", "theta", "report"):
+        assert np.array_equal(getattr(first, key), getattr(again, key)), key
+    assert cfg_a["harmonic_friction"] > 0 and cfg_a["motor_dynamics"]
+    scene = MJCF_DIR / "xy_table" / SCENES[cfg_a["variant"]]
+    shared = shared_model(scene, cfg_a["physics_dt"], _with_motor_lag)
+    fresh = load_model(scene, cfg_a["physics_dt"], _with_motor_lag)
+    assert np.array_equal(shared.tendon_frictionloss, fresh.tendon_frictionloss)
+
+
 # --- scenes --------------------------------------------------------------------------------
 SCENE_FILES = sorted(MJCF_DIR.glob("**/scene*.xml"))
 
