@@ -20,6 +20,9 @@ from bench.scenarios import get_scenario
 from bench.timing import substeps
 from controllers.model import PinocchioModel
 
+#: issue 2's target for the harness / floor ratio
+TARGET = 2.0
+
 
 def _count_pin_calls(cfg: dict[str, Any], controller: str) -> float:
     """Pinocchio regressor calls per control step of a short run (instrumented)."""
@@ -90,10 +93,10 @@ def perf_command(args: Any) -> int:
         ("rt-equivalent", "slotine_li", {}),
     ]
     print(f"{'episode':44s} {'Ts [ms]':>7s} {'pin/step':>8s} {'harness [ms]':>12s} "
-          f"{'floor [ms]':>10s} {'ratio':>6s} {'real-time x':>11s}")
+          f"{'floor [ms]':>10s} {'ratio':>6s} {'real-time x':>11s}  target ratio <= {TARGET:g}")
     for sc, c, ov in cases:
         r = measure(sc, c, ov, args.repeat)
         print(f"{sc + ' / ' + c:44s} {1e3 * r['Ts']:7.0f} {r['pin_calls']:8.1f} "
               f"{1e3 * r['harness_s']:12.2f} {1e3 * r['floor_s']:10.2f} {r['ratio']:6.2f} "
-              f"{r['rtf']:11.1f}")
+              f"{r['rtf']:11.1f}  {'met' if r['ratio'] <= TARGET else 'missed'}")
     return 0
