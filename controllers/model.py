@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.errors import ControllerError
+from controllers.indexing import as_slice
 
 try:  # Pinocchio is a hard dependency; bound once here for the hot path
     from pinocchio import computeJointTorqueRegressor as _joint_torque_regressor
@@ -75,17 +76,6 @@ class FrictionColumn:
     unit: str
     coord: int
     kind: str
-
-
-def _as_slice(idx: NDArray[np.integer]) -> slice | NDArray[np.integer]:
-    """An index array as the equivalent slice when it is an arithmetic progression."""
-    idx = np.asarray(idx, dtype=int)
-    if len(idx) > 1:
-        step = int(idx[1] - idx[0])
-        if step != 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
-            stop = int(idx[-1] + step)
-            return slice(int(idx[0]), None if stop < 0 else stop, step)
-    return idx
 
 
 class RegressorModel(ABC):
@@ -192,7 +182,7 @@ class PinocchioModel(RegressorModel):
         )
         self._unit = bool(np.all(self._s == 1.0))
         # the same permutations as slices where possible (views are cheaper than takes)
-        self._perm, self._rows = _as_slice(self._rep_at_pin), _as_slice(self._pin_of_rep)
+        self._perm, self._rows = as_slice(self._rep_at_pin), as_slice(self._pin_of_rep)
         # rows: report row i = pin row _pin_of_rep[i] / s_i, as one n × n matrix
         self._P = np.zeros((self.n, self.n))
         self._P[np.arange(self.n), self._pin_of_rep] = 1.0 / self._s
@@ -253,7 +243,7 @@ class PinocchioModel(RegressorModel):
         """Report coordinates → Pinocchio's order and units."""
         if self._identity:
             return x
-        return x[self._rep_at_pin] if self._unit else x[self._rep_at_pin] * self._inv_s_pin
+        return x[self._perm] if self._unit else x[self._perm] * self._inv_s_pin
 
     def _Y_inertial(self, q: Array, v: Array, a: Array) -> Array:
         """Regressor of the report's inertial θ, :math:`Y(q, v, a)` (one Pinocchio call)."""
@@ -294,9 +284,19 @@ class PinocchioModel(RegressorModel):
         if not self._identity:
             Y = Y[self._rows] if self._unit else self._P.dot(Y)
         if self.friction:
-            v = qd[self._fc]
-            Y[self._fc, self._fj] = np.where(self._coul, np.sign(v), v)
+            Y[self._fc, self._fj] = self._friction_values(qd)
         return Y
+
+    def _friction_values(self, qd: Array) -> Array:
+        """The friction columns' non-zero entries: +sign(q̇_i) (Coulomb) or +q̇_i (viscous)."""
+        v = qd[self._fc]
+        return np.where(self._coul, np.sign(v), v)
+
+    def friction_columns(self, qd: Array) -> Array:
+        """The friction columns (n × n_friction) at velocity ``qd`` (the ones :meth:`Y` uses)."""
+        F = np.zeros((self.n, len(self.friction)))
+        F[self._fc, np.arange(len(self.friction))] = self._friction_values(qd)
+        return F
 
     def H(self, q: Array, theta: Array) -> Array:
         """Inertia from θ: column j is :math:`Y(q, 0, 0, e_j)\\theta` minus gravity."""

@@ -58,18 +58,6 @@ def shared_model(
     return load_model(scene, physics_dt, edit)
 
 
-def as_slice(idx: Array) -> slice | Array:
-    """``idx`` as an equivalent slice when it is an arithmetic progression (a view, no copy)."""
-    idx = np.asarray(idx, dtype=int)
-    if len(idx) == 1:
-        return slice(int(idx[0]), int(idx[0]) + 1)
-    step = int(idx[1] - idx[0])
-    if step != 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
-        stop = int(idx[-1] + step)
-        return slice(int(idx[0]), None if stop < 0 else stop, step)
-    return idx
-
-
 #: one reusable MjData per model (see :meth:`Plant.data`); the model is kept to check identity
 _DATA: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
 
@@ -99,7 +87,7 @@ class Plant(ABC):
     #: coordinates, ``q = qpos[i]``, ``q̇ = qvel[j]`` and the input is ``ctrl = u`` (lets the
     #: harness read them as views of its records and write ``ctrl`` directly); None when
     #: :meth:`read` and :meth:`write` compute them
-    direct: tuple[slice | Array, slice | Array] | None = None
+    direct: tuple[slice | NDArray[np.intp], slice | NDArray[np.intp]] | None = None
 
     def __init__(
         self,
