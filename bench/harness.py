@@ -97,25 +97,19 @@ class _Sensing:
     def __init__(self, cfg: dict[str, Any], robot: Any, model: Any, n: int) -> None:
         self.kind = cfg["observer"]
         ts = cfg["control_period"]
-        self.sensor = PositionSensor.uniform(
-            Encoder(
-                counts_per_rev=cfg["encoder_counts"] or None,
-                scale=1.0,
-                noise_std=cfg["encoder_noise"],
-                seed=cfg["seed"],
-            ),
-            n,
-        )
-        scales = robot.encoder_scales(cfg)
-        if scales is not None:
-            self.sensor = PositionSensor(
-                [
-                    Encoder(cfg["encoder_counts"] or None, float(s), cfg["encoder_noise"], cfg["seed"])
-                    for s in scales
-                ]
-            )
         self.ahead = 0
         self.obs: Any = None
+        # the ideal observer sees the true state: no encoders to build
+        self.sensor: PositionSensor | None = None
+        if self.kind == "ideal":
+            return
+        scales = robot.encoder_scales(cfg)
+        self.sensor = PositionSensor(
+            [
+                Encoder(cfg["encoder_counts"] or None, float(s), cfg["encoder_noise"], cfg["seed"])
+                for s in (scales if scales is not None else np.ones(n))
+            ]
+        )
         if self.kind == "kalman":
             p1, p2 = robot.observer_model(cfg)
             if cfg["kalman_gain"] == "report":
@@ -138,7 +132,7 @@ class _Sensing:
 _HUGE = 1e100
 #: samples between two vectorised divergence checks of the records (a check is exact: it
 #: finds the first diverged sample of the block, so the block size changes no result)
-_CHECK_EVERY = 32
+_CHECK_EVERY = 64
 _RESET_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 
@@ -154,9 +148,16 @@ def _first_bad(
     """
     if k1 <= k0:
         return None
+    err = np.abs(Rq[k0:k1] - Qb)
+    # fast path, the common case: every entry so small that no row sum can reach 1e100, and
+    # every error within the bound (NaN fails every comparison, so it takes the exact path)
+    lim = _HUGE / (X.shape[1] + TAU.shape[1])
+    if np.abs(X[k0 + 1 : k1 + 1]).max() < lim and np.abs(TAU[k0:k1]).max() < lim and \
+            err.max() <= bound:
+        return None
     mag = np.abs(X[k0 + 1 : k1 + 1]).sum(axis=1) + np.abs(TAU[k0:k1]).sum(axis=1)
     bad_val = ~(mag < _HUGE)  # NaN compares False
-    bad_err = np.abs(Rq[k0:k1] - Qb).max(axis=1) > bound
+    bad_err = err.max(axis=1) > bound
     bad = bad_val | bad_err
     if not bad.any():
         return None
@@ -234,6 +235,7 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
     acc_engine = use_acc == "engine"
     read_acc = acc_engine and ctrl.needs_acceleration  # q̈ is read only for a law that uses it
     law, push, write, step = ctrl.law, line.push, plant.write, mujoco.mj_step
+    ts_x = np.full(x.size, ts)  # T_s as an array: array * array is cheaper than float * array
     update = plant.update if plant.has_update else None
     direct = plant.direct
     # live views of the engine's buffers (MjData's arrays do not move while it exists)
@@ -261,7 +263,7 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
             if ideal:
                 qh, qdh, qddh = q, qd, (qdd if acc_engine else None)
             else:
-                y = sensing.sensor.measure(plant.positions(d))
+                y = sensing.sensor.measure(plant.positions(d))  # type: ignore[union-attr]
                 # u(n): the input applied over [t_n, t_n+1), known in advance with a delay
                 u_now = line.peek() if delay >= 1 else u_prev
                 qh, qdh = sensing.obs.update(y, u_now)
@@ -282,7 +284,7 @@ def run_episode(cfg_in: dict[str, Any], controller: str) -> Episode:
                 k_end = hit[0] + 1
                 diverged = {"time": float(t_all[hit[0]]), "reason": hit[1]}
                 break
-            x = X[k + 1] = x + ts * xdot
+            x = X[k + 1] = x + ts_x * xdot
             if delay == 0:
                 u_prev = U[k] = tau
             else:

@@ -1,21 +1,29 @@
 """``make perf``: the harness against its floor, measured side by side in one run.
 
-The floor of an episode is what any implementation must pay: the same number of
-``mj_step(m, d, nstep)`` calls and the same number of Pinocchio regressor calls, in a bare
-Python loop with nothing else. The ratio harness / floor is the harness's overhead; the
-real-time factor is simulated time / wall time.
+The floor of an episode is what any implementation must pay: the same ``mj_step(m, d, nstep)``
+calls and the same number of Pinocchio regressor calls, in a bare Python loop with nothing else
+but the input write. "The same calls" means the same states: the floor replays the episode's
+recorded inputs open loop from its initial state, so the engine integrates the same trajectory
+(checked: the replayed positions equal the recorded ones bit for bit), and Pinocchio is called
+at the recorded states. A robot at rest is not a fair floor: MuJoCo's step costs ≈ 10 % less
+there (for the RT robot 4.3 ms against 4.8 ms for the 375 steps of one 8-ms episode).
+
+The ratio harness / floor is the harness's overhead; the real-time factor is simulated time /
+wall time.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 
 import controllers  # noqa: F401
-from bench.harness import make_controller, run_episode
+from bench.harness import Episode, make_controller, run_episode
+from bench.robots import get_robot
 from bench.scenarios import get_scenario
 from bench.timing import substeps
 from controllers.model import PinocchioModel
@@ -43,45 +51,89 @@ def _count_pin_calls(cfg: dict[str, Any], controller: str) -> float:
     return calls[0] / len(ep.t)
 
 
-def floor_time(cfg: dict[str, Any], controller: str, pin_calls: int) -> float:
-    """Wall time of the bare loop: batched mj_step + the same Pinocchio calls."""
-    import pinocchio as pin
+@dataclass
+class Floor:
+    """The bare loop of one episode: its inputs and states, prepared off the clock.
 
-    ctrl = make_controller(controller, cfg)
-    from bench.robots import get_robot
+    Args:
+        cfg: the episode's validated configuration.
+        controller: the controller's name (for its Pinocchio model).
+        episode: the recorded harness episode to replay.
+        pin_calls: Pinocchio regressor calls per control step.
+    """
 
-    plant = get_robot(cfg["robot"]).plant(cfg)
-    m, d = plant.model, mujoco.MjData(plant.model)
-    pm = ctrl.model.pmodel  # type: ignore[attr-defined]
-    pdat = pm.createData()
-    nstep = substeps(cfg["control_period"], cfg["physics_dt"])
-    N = round(cfg["duration"] / cfg["control_period"])
-    q, v, a = np.full(pm.nq, 0.3), np.full(pm.nv, 0.1), np.full(pm.nv, 0.2)
-    reg = pin.computeJointTorqueRegressor
-    step = mujoco.mj_step
-    t0 = time.perf_counter()
-    for _ in range(N):
-        for _ in range(pin_calls):
-            reg(pm, pdat, q, v, a)
-        step(m, d, nstep)
-    return time.perf_counter() - t0
+    cfg: dict[str, Any]
+    controller: str
+    episode: Episode
+    pin_calls: int
+
+    def __post_init__(self) -> None:
+        ep, cfg = self.episode, self.cfg
+        self.plant = get_robot(cfg["robot"]).plant(cfg)
+        if self.plant.direct is None:
+            raise TypeError(f"{cfg['robot']}: the floor replays plants whose input is d.ctrl")
+        self.data = mujoco.MjData(self.plant.model)
+        model = make_controller(self.controller, cfg).model
+        if not isinstance(model, PinocchioModel):
+            raise TypeError(f"{self.controller}: the floor needs a Pinocchio model")
+        self.pmodel = model.pmodel
+        self.pdata = self.pmodel.createData()
+        self.nstep = substeps(cfg["control_period"], cfg["physics_dt"])
+        tp = model.to_pin
+        qdd: np.ndarray = np.gradient(ep.qd, cfg["control_period"], axis=0)
+        # one row per sample, as lists (the cheapest indexing in the loop)
+        self.u = list(ep.u)
+        self.q = [np.ascontiguousarray(tp(x)) for x in ep.q]
+        self.v = [np.ascontiguousarray(tp(x)) for x in ep.qd]
+        self.a = [np.ascontiguousarray(tp(x)) for x in qdd]
+
+    def run(self) -> float:
+        """Wall time [s] of the bare loop: input write, Pinocchio calls, batched ``mj_step``."""
+        import pinocchio as pin
+
+        m, d, ep = self.plant.model, self.data, self.episode
+        self.plant.reset(d, ep.q[0], ep.qd[0])
+        reg, step, nstep = pin.computeJointTorqueRegressor, mujoco.mj_step, self.nstep
+        pm, pd, ctrl = self.pmodel, self.pdata, d.ctrl
+        calls = range(self.pin_calls)
+        t0 = time.perf_counter()
+        for u, q, v, a in zip(self.u, self.q, self.v, self.a, strict=True):
+            for _ in calls:
+                reg(pm, pd, q, v, a)
+            ctrl[:] = u
+            step(m, d, nstep)
+        return time.perf_counter() - t0
+
+    def replays_episode(self) -> bool:
+        """Whether the replay integrates the recorded trajectory exactly (qpos bit for bit)."""
+        m, d, ep = self.plant.model, self.data, self.episode
+        self.plant.reset(d, ep.q[0], ep.qd[0])
+        same = True
+        for k, u in enumerate(self.u):
+            same = same and bool(np.array_equal(d.qpos, ep.qpos[k]))
+            d.ctrl[:] = u
+            mujoco.mj_step(m, d, self.nstep)
+        return same
 
 
 def measure(scenario: str, controller: str, overrides: dict[str, Any], repeat: int) -> dict:
     """Best-of-``repeat`` harness and floor times of one episode."""
     cfg = get_scenario(scenario).effective(overrides)
     calls = _count_pin_calls(cfg, controller)
-    run_episode(cfg, controller)  # warm-up
-    floor_time(cfg, controller, round(calls))
+    episode = run_episode(cfg, controller)  # also the warm-up
+    if episode.diverged is not None:
+        raise RuntimeError(f"{scenario}/{controller} diverged: {episode.diverged}")
+    floor = Floor(episode.config, controller, episode, round(calls))
+    floor.run()  # warm-up
     # interleaved, so that a burst of load on the machine hits both sides alike
     hs, fs = [], []
     for _ in range(repeat):
         hs.append(run_episode(cfg, controller).wall_time_s)
-        fs.append(floor_time(cfg, controller, round(calls)))
+        fs.append(floor.run())
     th, tf = min(hs), min(fs)
     return {"scenario": scenario, "controller": controller, "Ts": cfg["control_period"],
             "pin_calls": calls, "harness_s": th, "floor_s": tf, "ratio": th / tf,
-            "rtf": cfg["duration"] / th}
+            "rtf": cfg["duration"] / th, "replayed": floor.replays_episode()}
 
 
 def perf_command(args: Any) -> int:
@@ -96,7 +148,8 @@ def perf_command(args: Any) -> int:
           f"{'floor [ms]':>10s} {'ratio':>6s} {'real-time x':>11s}  target ratio <= {TARGET:g}")
     for sc, c, ov in cases:
         r = measure(sc, c, ov, args.repeat)
+        note = "" if r["replayed"] else "  (floor did not replay the episode exactly)"
         print(f"{sc + ' / ' + c:44s} {1e3 * r['Ts']:7.0f} {r['pin_calls']:8.1f} "
               f"{1e3 * r['harness_s']:12.2f} {1e3 * r['floor_s']:10.2f} {r['ratio']:6.2f} "
-              f"{r['rtf']:11.1f}  {'met' if r['ratio'] <= TARGET else 'missed'}")
+              f"{r['rtf']:11.1f}  {'met' if r['ratio'] <= TARGET else 'missed'}{note}")
     return 0

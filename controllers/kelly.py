@@ -34,7 +34,8 @@ class Kelly(Controller):
     def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__(*args, **kwargs)
         # constants of eqs. 2.3 and 2.5, evaluated once (off the hot path)
-        self._neg_lam = -float(self.gains.lam)
+        # (arrays: array * array is cheaper than float * array for these short vectors)
+        self._neg_lam = np.full(self.n, -float(self.gains.lam))
         self._neg_gamma_inv = -np.asarray(self.gains.gamma_inv, dtype=float)
         self._no_adapt = np.zeros(self.p)
 
@@ -51,8 +52,7 @@ class Kelly(Controller):
         qe, qde = ref_q - q, ref_qd - qd
         fb = self.kv * qde + self.kp * qe  # K_v q̇e + K_p qe
         v = w - qde  # v = w − q̇e
-        a = ref_qdd + fb
-        Phi = self.model.Y(q, qd, qd - v, a)  # eq. 2.4, Φ θ̂ = Ĥ a + Ĉ(q̇ − v) + ĝ (+ friction)
+        Phi = self.model.Phi(q, qd, ref_qdd + fb, v)  # eq. 2.4, Φ θ̂ = Ĥ a + Ĉ(q̇ − v) + ĝ (+ f)
         tau = Phi.dot(theta)
         theta_dot = self._neg_gamma_inv * v.dot(Phi)  # eq. 2.5, −Γ⁻¹ Φᵀ v
         w_dot = self._neg_lam * v - fb  # eq. 2.3 as ẇ = v̇ + q̈e = −λv − K_v q̇e − K_p qe

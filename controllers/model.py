@@ -100,6 +100,10 @@ class RegressorModel(ABC):
     def Y(self, q: Array, qd: Array, qdr: Array, qddr: Array) -> Array:
         """Slotine-Li regressor :math:`Y(q, \\dot q, \\dot q_r, \\ddot q_r)` (n × p)."""
 
+    def Phi(self, q: Array, qd: Array, a: Array, v: Array) -> Array:
+        """Kelly's regressor :math:`\\Phi(q, \\dot q, a, v) = Y(q, \\dot q, \\dot q - v, a)` (eq. 2.4)."""
+        return self.Y(q, qd, qd - v, a)
+
     @abstractmethod
     def H(self, q: Array, theta: Array) -> Array:
         """Inertia matrix :math:`H(q, \\theta)` (n × n) [kg, kg m, kg m²]."""
@@ -187,12 +191,13 @@ class PinocchioModel(RegressorModel):
         self._P = np.zeros((self.n, self.n))
         self._P[np.arange(self.n), self._pin_of_rep] = 1.0 / self._s
         # columns: θ_i = π_cols[i] / coef[i] picks column cols[i] times coef[i]; S (10 nb × p)
-        # carries zero columns for the friction parameters, S4 = S / 4 the two-call form's ¼
+        # carries zero columns for the friction parameters
         ni = len(self.theta_defs)
         self._S = np.zeros((10 * (self.pmodel.njoints - 1), self.p))
         self._S[self._cols, np.arange(ni)] = self._coef
         self._Si = self._S[:, :ni].copy()
-        self._S4 = 0.25 * self._S
+        # ½ as an array: array * array is cheaper than float * array for these short vectors
+        self._half = np.full(self.n, 0.5)
         self._fc = np.array([c.coord for c in self.friction], dtype=int)
         self._fj = ni + np.arange(len(self.friction))
         self._coul = np.array([c.kind == "coulomb" for c in self.friction], dtype=bool)
@@ -239,15 +244,15 @@ class PinocchioModel(RegressorModel):
     #: the calls of every model instance)
     _reg = staticmethod(_joint_torque_regressor)
 
-    def _to_pin(self, x: Array) -> Array:
-        """Report coordinates → Pinocchio's order and units."""
+    def to_pin(self, x: Array) -> Array:
+        """Controller coordinates (report order) → Pinocchio's order and units."""
         if self._identity:
             return x
         return x[self._perm] if self._unit else x[self._perm] * self._inv_s_pin
 
     def _Y_inertial(self, q: Array, v: Array, a: Array) -> Array:
         """Regressor of the report's inertial θ, :math:`Y(q, v, a)` (one Pinocchio call)."""
-        tp = self._to_pin
+        tp = self.to_pin
         Y = self._reg(self.pmodel, self.pdata, tp(q), tp(v), tp(a)).dot(self._Si)
         return Y if self._identity else self._P.dot(Y)
 
@@ -261,26 +266,45 @@ class PinocchioModel(RegressorModel):
         .. math::
 
             Y_{SL} = H\\ddot q_r + C(q,\\dot q)\\dot q_r + g
-                = \\tfrac14\\left[Y(q, \\dot q + \\dot q_r, 4\\ddot q_r)
-                - Y(q, \\dot q - \\dot q_r, 0)\\right] + g,
+                = Y\\left(q, \\tfrac12(\\dot q + \\dot q_r), \\ddot q_r\\right)
+                - Y\\left(q, \\tfrac12(\\dot q - \\dot q_r), 0\\right) + g,
 
-        the two-call form of NOTES' identity (valid for chains of 1-DOF joints). The map to θ
-        is one product with the column map :math:`S` (¼ included); the friction columns
+        the two-call form of NOTES' identity (valid for chains of 1-DOF joints), see
+        :meth:`_polarised`.
+        """
+        half = self._half
+        return self._polarised(q, qd, half * (qd + qdr), qddr, half * (qd - qdr))
+
+    def Phi(self, q: Array, qd: Array, a: Array, v: Array) -> Array:
+        """Kelly's regressor :math:`\\Phi(q, \\dot q, a, v) = Y(q, \\dot q, \\dot q - v, a)` (eq. 2.4).
+
+        The polarisation of :meth:`Y` at :math:`\\dot q_r = \\dot q - v`:
+
+        .. math::
+
+            \\Phi = Y\\left(q, \\dot q - \\tfrac12 v, a\\right) - Y\\left(q, \\tfrac12 v, 0\\right) + g.
+        """
+        h = self._half * v
+        return self._polarised(q, qd, qd - h, a, h)
+
+    def _polarised(self, q: Array, qd: Array, x: Array, a: Array, y: Array) -> Array:
+        """:math:`Y(q, x, a) - Y(q, y, 0) + g` mapped to θ, with the friction columns at ``qd``.
+
+        The map to θ is one product with the column map :math:`S`; the friction columns
         (:math:`+\\mathrm{sign}(\\dot q_i)`, :math:`+\\dot q_i`) are written in place.
         """
         reg, pm, pd, z = self._reg, self.pmodel, self.pdata, self._z
-        vp, vm, a4 = qd + qdr, qd - qdr, 4.0 * qddr
         if not self._identity:  # to Pinocchio's order (and units)
             pp = self._perm
             if self._unit:
-                q, vp, vm, a4 = q[pp], vp[pp], vm[pp], a4[pp]
+                q, x, a, y = q[pp], x[pp], a[pp], y[pp]
             else:
                 inv = self._inv_s_pin
-                q, vp, vm, a4 = q[pp] * inv, vp[pp] * inv, vm[pp] * inv, a4[pp] * inv
-        Yd = reg(pm, pd, q, vp, a4) - reg(pm, pd, q, vm, z)
+                q, x, a, y = q[pp] * inv, x[pp] * inv, a[pp] * inv, y[pp] * inv
+        Yd = reg(pm, pd, q, x, a) - reg(pm, pd, q, y, z)
         if self._has_gravity:
-            Yd += 4.0 * reg(pm, pd, q, z, z)
-        Y = Yd.dot(self._S4)  # ndarray.dot: the cheapest product for these small matrices
+            Yd += reg(pm, pd, q, z, z)
+        Y = Yd.dot(self._S)  # ndarray.dot: the cheapest product for these small matrices
         if not self._identity:
             Y = Y[self._rows] if self._unit else self._P.dot(Y)
         if self.friction:

@@ -106,12 +106,47 @@ def test_kelly_phi_is_H_a_plus_C_qd_minus_v(model3, model5):
     for q, qd, _, a, th in _states(200, 13):
         v = rng.uniform(-2, 2, 2)
         want = A.H(q, th) @ a + A.C(q, qd, th) @ qd - A.C(q, qd, th) @ v  # eq. 2.2, four terms
-        Phi3 = model3.Y(q, qd, qd - v, a)
+        Phi3 = model3.Phi(q, qd, a, v)  # Kelly's own two-call form
         np.testing.assert_allclose(Phi3 @ th[:3], want, rtol=0, atol=ATOL)
         np.testing.assert_allclose(Phi3, A.regressor(q, qd, qd - v, a), rtol=0, atol=ATOL)
-        Phi5 = model5.Y(q, qd, qd - v, a)
+        np.testing.assert_allclose(Phi3, model3.Y(q, qd, qd - v, a), rtol=0, atol=ATOL)
+        Phi5 = model5.Phi(q, qd, a, v)
         fw = np.array([th[3] * np.sign(qd[0]) + th[4] * qd[0], 0.0])
         np.testing.assert_allclose(Phi5 @ th, want + fw, rtol=0, atol=ATOL)
+        np.testing.assert_allclose(Phi5, model5.Y(q, qd, qd - v, a), rtol=0, atol=ATOL)
+
+
+def test_polarised_regressors_with_gravity_against_pinocchio_dynamics():
+    """With gravity in the plane of motion the two-call forms keep g once:
+    Y θ = H q̈r + C(q, q̇) q̇r + g(q) and Φ θ = H a + C(q̇ − v) + g(q), against Pinocchio's own
+    crba, Coriolis matrix (Christoffel) and generalised gravity at the MJCF's parameters."""
+    import pinocchio as pin
+
+    from bench.plants.base import MJCF_DIR
+    from controllers.model import PinocchioModel
+
+    base = rt_model(False)
+    grav = PinocchioModel(MJCF_DIR / "rt_robot" / "rt_robot.xml", base.coords, ("r", "phi"),
+                          base.theta_defs, gravity=(0.0, -9.81, 0.0))
+    pm = grav.pmodel
+    pdat = pm.createData()
+    rows = [pm.joints[pm.getJointId(j)].idx_v for j in base.coords]  # report row i in pin order
+    th = grav.theta_from_mjcf()
+    rng = np.random.default_rng(15)
+    g_max = 0.0
+    for q, qd, qdr, qddr, _ in _states(100, 16):
+        v = rng.uniform(-2, 2, 2)
+        qp, vp = grav.to_pin(q), grav.to_pin(qd)
+        H = pin.crba(pm, pdat, qp)
+        H = np.triu(H) + np.triu(H, 1).T
+        C = pin.computeCoriolisMatrix(pm, pdat, qp, vp)
+        g = pin.computeGeneralizedGravity(pm, pdat, qp)
+        g_max = max(g_max, float(np.abs(g).max()))
+        want_y = (H @ grav.to_pin(qddr) + C @ grav.to_pin(qdr) + g)[rows]
+        want_phi = (H @ grav.to_pin(qddr) + C @ grav.to_pin(qd - v) + g)[rows]
+        np.testing.assert_allclose(grav.Y(q, qd, qdr, qddr) @ th, want_y, rtol=0, atol=ATOL)
+        np.testing.assert_allclose(grav.Phi(q, qd, qddr, v) @ th, want_phi, rtol=0, atol=ATOL)
+    assert g_max > 10.0  # gravity does enter (≈ 15 kg · 9.81 m/s² on r)
 
 
 def test_model_H_and_h(model3, model5):

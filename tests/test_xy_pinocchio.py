@@ -143,7 +143,8 @@ def test_kelly_phi_times_theta_is_eqs_41_42(model) -> None:
     rng = np.random.default_rng(33)
     for q, qd, _, a, th in _states(200, 34):
         v = rng.uniform(-50.0, 50.0, 2)
-        Phi = model.Y(q, qd, qd - v, a)
+        Phi = model.Phi(q, qd, a, v)
+        np.testing.assert_allclose(Phi, model.Y(q, qd, qd - v, a), rtol=0, atol=ATOL)
         np.testing.assert_allclose(Phi @ th, _tau_41_42(qd, a, th), rtol=0, atol=ATOL)
         np.testing.assert_allclose(Phi, _regressor(qd, a), rtol=0, atol=ATOL)
 
