@@ -22,7 +22,8 @@ def test_floor_replays_the_episode_and_its_pinocchio_calls(scenario, controller)
     assert ep.diverged is None
     floor = Floor(ep.config, controller, ep, 2)
     assert floor.replays_episode()
-    assert floor.run() > 0.0
+    floor.run()  # the timed loop starts from the episode's initial state every time
+    assert floor.replays_episode()
     assert len(floor.u) == len(ep.t) == round(0.5 / 0.008)  # one input per control step
 
 
