@@ -5,7 +5,7 @@ Every module of ``bench/`` and ``controllers/`` is parsed with :mod:`ast`; the g
 edge for each absolute (or relative) import of a ``bench.*`` or ``controllers.*`` module,
 wherever it stands (module level or inside a function). The layers, lowest first:
 
-    controllers  <  bench.errors, bench.paths, bench.resources  <  bench.sim  <  bench.robots
+    controllers  <  bench.errors, bench.paths, bench.resources, bench.progress  <  bench.sim  <  bench.robots
     <  bench.experiments  <  bench.evaluation  <  bench.results  <  bench.studies
     <  bench.gym  <  bench.reporting  <  bench.pipeline  <  bench.perf  <  bench.cli  <  bench.__main__
 
@@ -29,7 +29,7 @@ PACKAGES = ("bench", "controllers")
 #: the layers, lowest first; a module belongs to the longest prefix that names it
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("controllers",),
-    ("bench.errors", "bench.paths", "bench.resources"),
+    ("bench.errors", "bench.paths", "bench.resources", "bench.progress"),
     ("bench.sim",),
     ("bench.robots",),
     ("bench.experiments",),
