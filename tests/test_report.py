@@ -7,7 +7,6 @@ The tiny run drives the pipeline of ``make bench`` (``bench.pipeline.run_jobs`` 
 
 from __future__ import annotations
 
-import base64
 import json
 import re
 from pathlib import Path
@@ -19,6 +18,7 @@ from bench.experiments.runid import RunId
 from bench.experiments.scenarios import SCENARIOS, SWEEPS, get_scenario
 from bench.pipeline import Job, job_runner, run_jobs, write_outputs
 from bench.reporting.figures import catalogue, figure_specs, parse_run_id
+from bench.reporting.numbers import sig
 from bench.results import write_metrics
 from bench.studies.tar import t1_study
 
@@ -101,7 +101,7 @@ def test_specs_select_the_runs_present():
         _seq("5", 1, 6) + _seq("B", 21, 25) + ["E.1", "E.2"])
     assert [ln.run for ln in specs["5.4"].lines] == rids[:2]
     assert [ln.run for ln in specs["B.21"].lines] == rids[2:4]
-    assert [ln.label for ln in specs["E.1"].lines] == ["lambda = 5.0", "lambda = 25.0"]
+    assert [ln.label for ln in specs["E.1"].lines] == ["λ = 5", "λ = 25"]
     assert specs["E.1"].lines[0].style != specs["E.1"].lines[1].style
 
 
@@ -199,21 +199,22 @@ def test_markdown_figures_exist(tiny):
     assert {where[n][:4] for n in ("T.1", "T.2", "T.3", "T.4")} == {"Tar,"}
 
 
-def test_html_self_contained(tiny):
+def test_html_links_its_figures(tiny):
+    """The HTML embeds no image: thumbnails link the PNGs next to it; internal links resolve."""
     out, *_ = tiny
     h = (out / "report.html").read_text()
+    assert "data:image" not in h
     srcs = re.findall(r'\bsrc\s*=\s*["\']([^"\']*)["\']', h)
     hrefs = re.findall(r'\bhref\s*=\s*["\']([^"\']*)["\']', h)
-    assert len(srcs) == len(EXPECTED_FIGURES)
-    for s in srcs:
-        assert s.startswith("data:image/png;base64,"), s[:60]
-        assert base64.b64decode(s.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(srcs) == sorted(f"figures/fig_{n}.png" for n in EXPECTED_FIGURES)
     ids = re.findall(r'\bid\s*=\s*["\']([^"\']*)["\']', h)
     assert len(ids) == len(set(ids)), "duplicate ids"
     assert hrefs, "the contents links"
     for ref in hrefs:
-        assert ref.startswith("#"), f"link out of the file: {ref}"
-        assert ref[1:] in ids, f"no anchor {ref}"
+        if ref.startswith("#"):
+            assert ref[1:] in ids, f"no anchor {ref}"
+        else:
+            assert ref in srcs and (out / ref).is_file(), f"link out of the folder: {ref}"
     assert not re.search(r"<(link|script|iframe)\b", h)
     assert "url(" not in h
 
@@ -232,28 +233,41 @@ def test_markdown_anchors_match_headings(tiny):
 def test_claims_table_md_and_html(tiny):
     out, _, claims, _ = tiny
     md = (out / "report.md").read_text()
+    by_id = {c["id"]: c for c in claims}
     table = next(t for t in _md_tables(md) if t[0][:4] == ["id", "source", "claim", "verdict"])
     assert all(len(r) == 5 for r in table), [len(r) for r in table]  # |θ̂ − θ| kept in its cell
-    assert [r[0] for r in table[1:]] == CLAIM_IDS
-    for r, c in zip(table[1:], claims, strict=True):
-        assert r[3].split("<br>")[0] == f"**{c['verdict']}**"  # then its explanation, if any
-        assert r[2] == c["wording"]
-        assert r[4].count("<br>") == len(c["checks"]) - 1
-    assert "max |θ̄ − θ|/|θ| (θ̄: mean over the last second), Kelly (< 5 %)" in table[1][4]
+    ids = [re.fullmatch(r"\[(\w+)\]\(#claim-\w+\)", r[0]).group(1) for r in table[1:]]
+    assert sorted(ids) == sorted(CLAIM_IDS) and ids[:4] == ["C1", "C2", "C3", "C4"]
+    for r, cid in zip(table[1:], ids, strict=True):
+        c = by_id[cid]
+        assert r[3].endswith(f"**{c['verdict']}**") and r[2] == c["wording"]
+        n_held = sum(ch["holds"] is True for ch in c["checks"])
+        assert r[4].startswith(f"{n_held}/{len(c['checks'])} hold")
+    # the summary's counts are the verdicts'
+    line = next(ln for ln in md.splitlines() if ln.startswith(f"**{len(claims)} claims:**"))
+    for v in ("reproduced", "partly", "not reproduced", "not evaluated"):
+        n = sum(c["verdict"] == v for c in claims)
+        assert (f"{n} " in line and f"**{v}**" in line) if n else f"**{v}**" not in line
+    # per claim a block: one row per check, ✓/✗ as its `holds`
+    checks = [t for t in _md_tables(md) if t[0][:5] == ["check", "phrase", "value", "rule", "holds"]]
+    assert len(checks) == len(claims)
+    for t, cid in zip(checks, ids, strict=True):
+        assert [r[0] for r in t[1:]] == [ch["text"] for ch in by_id[cid]["checks"]]
+        assert [r[4][:3] for r in t[1:]] == [{True: "✓", False: "✗", None: "n/a"}[ch["holds"]]
+                                             for ch in by_id[cid]["checks"]]
+    assert "max |θ̄ − θ|/|θ| (θ̄: mean over the last second), Kelly (< 5 %)" in checks[0][8][0]
+    # a run too short for t ≥ 1 s: C2 cannot be measured, and the report says why
+    c2 = checks[ids.index("C2")]
+    assert by_id["C2"]["verdict"] != "reproduced" and any(r[4].startswith("n/a: ") for r in c2)
 
     h = (out / "report.html").read_text()
     first = h.split("<table>", 1)[1].split("</table>", 1)[0]
     trs = re.findall(r"<tr>(.*?)</tr>", first, flags=re.S)
     cells = [re.findall(r"<t[dh]>(.*?)</t[dh]>", tr, flags=re.S) for tr in trs]
-    assert cells[0] == ["id", "source", "claim", "verdict", "measured"]
-    assert all(len(c) == 5 for c in cells)
-    assert [c[0] for c in cells[1:]] == CLAIM_IDS
-    assert [re.sub(r"</?b>", "", c[3].split("<br>")[0]) for c in cells[1:]] == [
-        c["verdict"] for c in claims]
-    assert "max |θ̄ − θ|/|θ| (θ̄: mean over the last second)" in cells[1][4]
-    # a run too short for t ≥ 1 s: C2 cannot be measured, and the report says why
-    c2 = cells[CLAIM_IDS.index("C2") + 1]
-    assert not c2[3].startswith("<b>reproduced</b>") and "n/a: " in c2[4]
+    assert cells[0] == ["id", "source", "claim", "verdict", "checks"]
+    assert [re.sub(r"<[^>]+>", "", c[0]) for c in cells[1:]] == ids
+    assert [re.sub(r"<[^>]+>", "", c[3]) for c in cells[1:]] == [by_id[i]["verdict"] for i in ids]
+    assert all(re.fullmatch(r'<span class="badge v-[a-z]+">[a-z ]+</span>', c[3]) for c in cells[1:])
 
 
 def test_scenario_tables(tiny):
@@ -266,7 +280,10 @@ def test_scenario_tables(tiny):
         ["kelly", "slotine_li"], ["slotine_li", "slotine_li_int"], ["kelly", "slotine_li"]]
     assert all(len(r) == 7 for t in tables for r in t)
     r0 = next(r for r in rows if r["run_id"] == "rt-equivalent__kelly")
-    assert f"r={r0['rms_error'][0]:.3g}" in tables[0][1][1]
+    assert tables[0][0][1] == "RMS error (r [m], phi [rad])"
+    assert tables[0][1][1] == ", ".join(sig(v) for v in r0["rms_error"])
+    # rt-disturbance runs with adaptation off: θ̂ never moves, no fluctuation is shown
+    assert [r[4] for r in tables[1][1:]] == ["—", "—"]
 
 
 def test_report_without_figures_or_rows(tmp_path):
@@ -276,7 +293,8 @@ def test_report_without_figures_or_rows(tmp_path):
 
     write_report(tmp_path, [], evaluate_claims([], {}), [], {})
     md = (tmp_path / "report.md").read_text()
-    assert [r[0] for r in _md_tables(md)[0][1:]] == CLAIM_IDS
+    ids = [re.match(r"\[(\w+)\]", r[0]).group(1) for r in _md_tables(md)[0][1:]]
+    assert sorted(ids) == sorted(CLAIM_IDS)
     assert "![" not in md and "## Chapter" not in md
     h = (tmp_path / "report.html").read_text()
     ids = set(re.findall(r'id="([^"]*)"', h))

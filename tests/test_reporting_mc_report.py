@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from bench.evaluation.claims import evaluate_claims
@@ -9,8 +10,12 @@ from bench.reporting import mc_report
 from bench.reporting.mc_figures import robustness_figures
 from bench.reporting.report import build_markdown, slug, write_report
 
-HEAD = "| id | source | claim | verdict | measured |"
-HEAD_MC = "| id | source | claim | verdict | robustness | measured |"
+HEAD = ["id", "source", "claim", "verdict", "checks"]
+HEAD_MC = [*HEAD, "robustness"]
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip()[1:-1].split(" | ")]
 
 
 def _check(**kw: Any) -> dict[str, Any]:
@@ -34,18 +39,23 @@ def test_check_text() -> None:
 def test_the_claims_table_column_paragraph_and_section(tiny_robustness: dict[str, Any]) -> None:
     root, summary, table = (tiny_robustness[k] for k in ("root", "summary", "claims"))
     claims = evaluate_claims([], {}, table)  # nominal runs absent: not evaluated
-    assert HEAD in build_markdown([], claims, [], {})  # without the study: as before
+    assert _cells(next(ln for ln in build_markdown([], claims, [], {}).splitlines()
+                       if ln.startswith("| id "))) == HEAD  # without the study: as before
     figs = robustness_figures(root, summary)
     md = build_markdown([], claims, [], {}, robustness=summary, robustness_figs=figs)
     lines = md.splitlines()
-    assert HEAD_MC in lines
-    row = next(ln for ln in lines if ln.startswith("| X1 |"))
-    cells = row.split(" | ")
-    cell = cells[4]
+    assert _cells(next(ln for ln in lines if ln.startswith("| id "))) == HEAD_MC
     rob = summary["claims"][0]
-    assert cell.startswith(f"**{rob['label']}** (N = 3)<br>")
-    assert cell.count("<br>") == 3 and cell.endswith("<br>—")  # the study check: not over MC
-    assert f"{rob['checks'][0]['held']}/3 [" in cell
+    row = _cells(next(ln for ln in lines if ln.startswith("| [X1](#claim-x1)")))
+    assert row[5] == f"{rob['label']} (N = 3)"
+    # the claim's block: the robustness of each check in the check's own row
+    head = next(i for i, ln in enumerate(lines) if ln.startswith("| check "))
+    assert _cells(lines[head])[-1] == "robustness"
+    checks = [_cells(ln) for ln in lines[head + 2:head + 2 + len(claims[0]["checks"])]]
+    assert [c[0] for c in checks] == [c["text"] for c in claims[0]["checks"]]
+    assert checks[-1][-1] == "—"  # the study check: not over MC
+    c0 = rob["checks"][0]
+    assert f"{c0['held']}/3 [" in checks[c0["index"]][-1]
     para = next(ln for ln in lines if ln.startswith("**Robustness**"))
     for text in ("N = 3", "SeedSequence([11, i])", "`plant.mass=uniform:0.1`", "Clopper–Pearson",
                  "bootstrap", "test set", f"(#{slug(mc_report.TITLE)})"):
@@ -57,5 +67,6 @@ def test_the_claims_table_column_paragraph_and_section(tiny_robustness: dict[str
         assert f"![{f['caption']}]({f['file']})" in lines
     write_report(root, [], claims, [], {}, robustness=summary, robustness_figs=figs)
     html = (root / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == len(figs)
+    assert "data:image" not in html  # linked, not embedded
+    assert sorted(set(re.findall(r'<img [^>]*src="([^"]+)"', html))) == sorted(f["file"] for f in figs)
     assert "<th>robustness</th>" in html

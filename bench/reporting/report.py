@@ -1,15 +1,28 @@
-"""The reproduction report: ``results/report.md`` and a self-contained ``report.html``."""
+"""The reproduction report: ``results/report.md`` and ``report.html`` next to ``figures/``.
+
+Its parts, top to bottom: the header (what was reproduced, the versions of adaptive-bench,
+MuJoCo, Pinocchio and NumPy, the date and the command, the contents by chapter and scenario),
+the claims (:mod:`bench.reporting.report_claims`), the fair tuning
+(:func:`bench.studies.optimize.tuned_markdown`), one section per chapter (its note, per
+scenario its settings and table, :mod:`bench.reporting.report_tables`, then its figures), the
+studies (:mod:`bench.reporting.report_studies`) and the robustness study
+(:mod:`bench.reporting.mc_report`). The Markdown links the figures relatively
+(``figures/fig_<number>.png``); the HTML (:mod:`bench.reporting.report_html`) shows them as a
+grid of thumbnails linking to the same files, so both need the report's folder as written.
+"""
 
 from __future__ import annotations
 
-import base64
-import html
+import datetime
 import re
+import shlex
+import sys
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from bench.reporting.text import _fmt, status_text
-from bench.results import atomic_write_text, to_json_value
+from bench.reporting import mc_report, report_claims, report_html, report_studies, report_tables
+from bench.results import atomic_write_text, library_versions, project_version, to_json_value
 
 #: the titles of the report's chapters (a chapter declared by a scenario, sweep or study and
 #: not listed here gets a section titled "Chapter <name>", after these)
@@ -32,6 +45,10 @@ SETTINGS = (("variant", "", "variant"), ("trajectory", "", "trajectory"),
             ("input_delay", "", "input_delay"), ("encoder_counts", "encoder", "counts"))
 
 
+#: a setting's list longer than this is shortened to its ends and its length
+LIST_SHOWN = 8
+
+
 def settings_text(cfg: Any) -> str:
     """The settings line of an effective configuration (a
     :class:`~bench.experiments.config.RunConfig`): what :data:`SETTINGS` names and the
@@ -48,6 +65,9 @@ def settings_text(cfg: Any) -> str:
 def _number_text(v: Any) -> str:
     """A setting's value as text: floats to 4 significant digits, lists in brackets."""
     if isinstance(v, list):
+        if len(v) > LIST_SHOWN:  # the arms' Γ⁻¹ (40+ entries): the ends and the count
+            return (f"[{_number_text(v[0])}, {_number_text(v[1])}, …, {_number_text(v[-1])}]"
+                    f" ({len(v)} values)")
         return "[" + ", ".join(_number_text(x) for x in v) + "]"
     if isinstance(v, float):
         return f"{v:.4g}"
@@ -71,71 +91,91 @@ def slug(text: str) -> str:
     return re.sub(r"[^\w\- ]", "", text.strip().lower()).replace(" ", "-")
 
 
-def _cell(text: str) -> str:
-    """A Markdown table cell: ``|`` escaped (claim texts contain |θ̂ − θ|)."""
-    return str(text).replace("|", "\\|")
+#: the report's first line under its title
+INTRO = ("WFW report 91.044 (Kelly vs Slotine-Li) and Tar, chapter 4, reproduced on MuJoCo. "
+         "Errors are desired − actual in SI units (m, rad: each table's header names its "
+         "coordinates' units); estimates carry the physical sign. — in a table: not measured "
+         "(a diverged run has no error metric; fixed estimates have no fluctuation).")
+#: the heading of the vocabulary and the unchecked statements
+VOCABULARY = "Vocabulary and unchecked statements"
+#: the libraries named in the header, as :func:`bench.results.library_versions` keys them
+HEADER_LIBRARIES = (("MuJoCo", "mujoco"), ("Pinocchio", "pinocchio"), ("NumPy", "numpy"))
 
 
-def _holds(c: dict[str, Any]) -> str:
-    h = c["holds"]
-    if h is None:
-        return f"n/a: {c['missing']}" if c.get("missing") else "n/a"
-    return "holds" if h else "fails"
-
-
-def _row_md(r: dict[str, Any]) -> str:
-    c = r["coords"]
-    rms = ", ".join(f"{n}={_fmt(v)}" for n, v in zip(c, r["rms_error"], strict=False))
-    mx = ", ".join(f"{n}={_fmt(v)}" for n, v in zip(c, r["max_error"], strict=False))
-    th = ", ".join(_fmt(v, ".4g") for v in r["theta_hat_final"])
-    fl = ", ".join(_fmt(v, ".2g") for v in r["theta_fluct"])
-    if r.get("theta_fluct_detrended") is not None:  # both readings (docs/claims_inventory.md §1.1)
-        fl += " (detrended: " + ", ".join(_fmt(v, ".2g") for v in r["theta_fluct_detrended"]) + ")"
-    ef = ", ".join(_fmt(v, ".3g") for v in r["rms_effort"])
-    st = status_text(r)
-    cells = [r["controller"], rms, mx, th, fl, ef, st]
-    return "| " + " | ".join(_cell(c) for c in cells) + " |"
-
-
-def _vocabulary_md() -> list[str]:
-    """The statements no run checks (``[[unchecked]]``) and the vocabulary of the rules."""
-    from bench.evaluation.claims import load_table
-
-    t = load_table()
-    out = ["", "Statements of the seeds not checked here (a new set-up is needed, or they cannot "
-           "be checked):", ""]
-    out += [f"- **{u['id']}** ({u['source']}): {u['words']}. *{u['reason']}*"
-            for u in t["unchecked"]]
-    out += ["", "Vocabulary: each phrase of the seeds has one rule (`bench/data/claims.toml`, "
-            "from `docs/claims_inventory.md` §1.2; fixed before any result was looked at).", "",
-            "| phrase | the seeds' words | rule | why |", "|---|---|---|---|"]
-    for vid, e in t["vocabulary"].items():
-        rules = "; ".join(_rule_text(ru) for ru in e["rules"])
-        out.append("| " + " | ".join(_cell(c) for c in (vid, e["words"], rules, e["why"])) + " |")
-    return out
-
-
-def _rule_text(ru: dict[str, Any]) -> str:
-    """A vocabulary rule as text: ``R < 0.95``, ``0.8 ≤ R ≤ 1.25``, ``f* within printed ± 0.5``."""
-    extra = ", ".join(f"{k} = {v}" for k, v in ru.items()
-                      if k not in ("op", "lo", "hi", "lo_offset", "hi_offset"))
-    if "lo_offset" in ru:
-        lo = f"printed {ru['lo_offset']:+g}"
-        hi = f"printed {ru.get('hi_offset', 0.0):+g}"
+def command_text(argv: Sequence[str] | None = None) -> str:
+    """The command that is writing the report, as a user would type it (``python -m bench
+    suite --out …`` for the module's ``__main__``)."""
+    argv = list(sys.argv if argv is None else argv)
+    if not argv:
+        return "python"
+    p = Path(argv[0])
+    if p.name == "__main__.py" and p.parent.name == "bench":
+        prog = "python -m bench"
+    elif p.name in ("adaptive-bench", "bench"):
+        prog = p.name
     else:
-        lo, hi = f"{ru['lo']:.4g}", f"{ru.get('hi', 0.0):.4g}"
-    txt = f"{lo} ≤ x ≤ {hi}" if ru["op"] == "between" else f"x {ru['op']} {lo}"
-    return txt + (f" ({extra})" if extra else "")
+        prog = f"python {shlex.quote(argv[0])}"
+    return " ".join([prog, *(shlex.quote(a) for a in argv[1:])])
+
+
+def header_line(command: str | None = None, when: datetime.datetime | None = None) -> str:
+    """``adaptive-bench 0.1.0 · MuJoCo 3.3.0 · Pinocchio 3.4.0 · NumPy 2.2.0 · written
+    2026-12-15 14:03 · `python -m bench suite` ``."""
+    libs = library_versions()
+    parts = [f"adaptive-bench {project_version()}"]
+    parts += [f"{label} {libs.get(key, 'unknown')}" for label, key in HEADER_LIBRARIES]
+    when = when or datetime.datetime.now().astimezone()
+    parts += [f"written {when:%Y-%m-%d %H:%M}", f"`{command or command_text()}`"]
+    return " · ".join(parts)
+
+
+def _contents(heads: Sequence[str], subs: Mapping[str, Sequence[str]], html: bool) -> list[str]:
+    """The contents: a line per section, its scenarios' (or studies') links after it."""
+    out = ["**Contents**", ""]
+    for h in heads:
+        line = f"- [{h}](#{slug(h)})"
+        links = [f"[{s.split(' (')[0]}](#{slug(s)})" for s in subs.get(h, ())]
+        out.append(line + (": " + " · ".join(links) if links else ""))
+    out.append("")
+    return ['<div class="contents" markdown="1">', "", *out, "</div>", ""] if html else out
+
+
+def _figures(figs: Sequence[Mapping[str, Any]], html: bool) -> list[str]:
+    """A chapter's figures: the HTML grid, or per figure its caption and image (relative
+    link)."""
+    if html:
+        return report_html.figure_grid(figs)
+    out: list[str] = []
+    for f in figs:
+        out += [f"**Fig. {f['number']}** — {f['caption']}", "",
+                f"![Fig. {f['number']}]({f['file']})", ""]
+    return out
 
 
 def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
                    figs: list[dict[str, Any]], studies: dict[str, Any], *,
                    robustness: dict[str, Any] | None = None,
-                   robustness_figs: list[dict[str, Any]] | None = None) -> str:
-    """The report as Markdown (figures referenced relative to the results folder);
-    ``robustness``: the Monte Carlo robustness summary (:mod:`bench.reporting.mc_report`)."""
-    from bench.experiments.scenarios import SCENARIOS
-    from bench.reporting import mc_report
+                   robustness_figs: list[dict[str, Any]] | None = None,
+                   html: bool = False, command: str | None = None,
+                   configs: dict[str, Any] | None = None) -> str:
+    """The report as Markdown (figures referenced relative to the results folder).
+
+    Args:
+        rows: the metrics rows (``metrics.json``); a scenario's own runs fill its table.
+        claims: the evaluated claims (``claims.json``).
+        figs: the figures (``number``, ``caption``, ``file``, ``chapter``).
+        studies: the studies' results (``studies.json``).
+        robustness: the Monte Carlo robustness summary (:mod:`bench.reporting.mc_report`).
+        robustness_figs: its figures (``caption``, ``file``).
+        html: the source of ``report.html`` (badges as spans, claim blocks and the figure
+            grid as HTML) instead of the ``.md`` file's.
+        command: the command line named in the header (default: this process's).
+        configs: scenario name → its effective configuration, filled as they are resolved
+            (resolving one builds its robot's model: :func:`write_report` shares them
+            between the two builds).
+    """
+    from bench.experiments.scenarios import CHAPTER_NOTES, SCENARIOS
+    from bench.studies.optimize import KIND, tuned_markdown
 
     by_sc: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
@@ -147,139 +187,57 @@ def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
         chfigs = [f for f in figs if f.get("chapter") == ch]
         if scs or chfigs:
             sections[ch] = (title, scs, chfigs)
-    from bench.studies.optimize import KIND, tuned_markdown
-
+    configs = {} if configs is None else configs
     tuned = tuned_markdown(claims, studies)  # the claims with every controller tuned alike
     studies = {k: v for k, v in studies.items() if not (isinstance(v, dict)
                                                         and v.get("kind") == KIND)}
     heads = ["Claims", *(["Fair tuning"] if tuned else []),
              *(t for t, _, _ in sections.values())] + (["Studies"] if studies else [])
     heads += [mc_report.TITLE] if robustness else []
-    out = ["# Reproduction report", "",
-           "WFW report 91.044 (Kelly vs Slotine-Li) and Tar, chapter 4, reproduced on MuJoCo. "
-           "Errors are desired − actual in SI units; estimates carry the physical sign.", "",
-           *(f"- [{h}](#{slug(h)})" for h in heads), "",
-           "## Claims", "", "| id | source | claim | verdict | measured |", "|---|---|---|---|---|"]
-    if robustness:  # the robustness column beside each verdict
-        out[-2:] = ["| id | source | claim | verdict | robustness | measured |",
-                    "|---|---|---|---|---|---|"]
-    for cl in claims:
-        meas = "<br>".join(f"{c['text']}" + (f" [{c['phrase']}]" if c.get("phrase") else "")
-                           + f": **{c['value']:.4g}** ({_holds(c)})" for c in cl["checks"])
-        vd = f"**{cl['verdict']}**"
-        if cl["verdict"] != "reproduced" and cl.get("explanation"):  # why, beside the verdict
-            vd += f"<br>*{cl['explanation']}*"
-        cells = [cl["id"], cl["source"], cl["wording"], vd, meas]
-        if robustness:
-            cells.insert(4, mc_report.cell(robustness, cl))
-        out.append("| " + " | ".join(_cell(c) for c in cells) + " |")
-    out += _vocabulary_md()
+    subs = {title: [f"{sc.name} ({sc.section})" for sc in scs]
+            for title, scs, _ in sections.values()}
+    subs["Claims"] = ["Claim details", VOCABULARY]
+    subs["Studies"] = list(studies)
+    meta = header_line(command) + ("\n{: .meta}" if html else "")
+    out = ["# Reproduction report", "", INTRO, "", meta, "",
+           *_contents(heads, subs, html),
+           "## Claims", "", *report_claims.overview(claims, html, robustness), ""]
     if robustness:
-        out += ["", *mc_report.paragraph(robustness)]
+        out += [*mc_report.paragraph(robustness)]
+    out += ["### Claim details", "", *report_claims.blocks(claims, html, robustness),
+            f"### {VOCABULARY}", "", *report_claims.vocabulary()]
     if tuned:
         out += ["", *tuned]
-    from bench.experiments.scenarios import CHAPTER_NOTES
-
     for ch, (title, scs, chfigs) in sections.items():
         out += ["", f"## {title}", ""]
         if ch in CHAPTER_NOTES:
             out += [CHAPTER_NOTES[ch], ""]
         for sc in scs:
-            sets = settings_text(sc.effective())
+            cfg = configs[sc.name] if sc.name in configs else configs.setdefault(
+                sc.name, sc.effective())
             out += [f"### {sc.name} ({sc.section})", "", sc.description, "",
-                    f"Settings: {sets}", "",
-                    "| controller | RMS error | max error | θ̂ final | θ̂ fluctuation | RMS effort | status |",
-                    "|---|---|---|---|---|---|---|"]
-            out += [_row_md(r) for r in by_sc[sc.name]]
+                    f"Settings: {settings_text(cfg)}", "",
+                    *report_tables.scenario_table(by_sc[sc.name], bool(cfg.get("adapt", True))),
+                    ""]
         if chfigs:
-            out += ["", "### Figures", ""]
-        for f in chfigs:
-            out += [f"**Fig. {f['number']}** — {f['caption']}", "",
-                    f"![Fig. {f['number']}]({f['file']})", ""]
-    if studies:
-        out += ["", "## Studies", ""]
-        for name, res in studies.items():
-            out += [f"### {name}", "", "```", str(res.get("table", res))[:4000], "```", ""]
+            out += ["### Figures", "", *_figures(chfigs, html)]
+    out += report_studies.section(studies, html)
     if robustness:
-        out += mc_report.section(robustness, robustness_figs or [])
+        out += mc_report.section(robustness, [] if html else (robustness_figs or []))
+        if html:
+            out += report_html.figure_grid(robustness_figs or [])
     return "\n".join(out) + "\n"
-
-
-def markdown_to_html(md: str, folder: Path) -> str:
-    """A small Markdown → HTML conversion with images embedded as data URIs."""
-    body = []
-    in_table = False
-    in_list = False
-    in_code = False
-    ids: dict[str, int] = {}
-    for line in md.splitlines():
-        if line.startswith("```"):
-            body.append("</pre>" if in_code else "<pre>")
-            in_code = not in_code
-            continue
-        if in_code:
-            body.append(html.escape(line))
-            continue
-        if in_list and not line.startswith("- "):
-            body.append("</ul>")
-            in_list = False
-        if line.startswith("- "):
-            if not in_list:
-                body.append("<ul>")
-                in_list = True
-            body.append(f"<li>{_inline(line[2:])}</li>")
-            continue
-        if line.startswith("|"):
-            cells = [c.strip().replace("\\|", "|")
-                     for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
-            if all(re.fullmatch(r"-+", c) for c in cells):
-                continue
-            tag = "th" if not in_table else "td"
-            if not in_table:
-                body.append("<table>")
-                in_table = True
-            body.append("<tr>" + "".join(f"<{tag}>{_inline(c)}</{tag}>" for c in cells) + "</tr>")
-            continue
-        if in_table:
-            body.append("</table>")
-            in_table = False
-        m = re.fullmatch(r"!\[(.*)\]\((.*)\)", line)
-        if m:
-            data = base64.b64encode((folder / m.group(2)).read_bytes()).decode()
-            body.append(f'<img alt="{html.escape(m.group(1))}" src="data:image/png;base64,{data}">')
-        elif line.startswith("#"):
-            lvl = len(line) - len(line.lstrip("#"))
-            text = line[lvl:].strip()
-            hid = slug(text)
-            n = ids.get(hid, 0)
-            ids[hid] = n + 1
-            hid = hid if n == 0 else f"{hid}-{n}"  # duplicates numbered as on GitHub
-            body.append(f'<h{lvl} id="{html.escape(hid)}">{_inline(text)}</h{lvl}>')
-        elif line.strip():
-            body.append(f"<p>{_inline(line)}</p>")
-    if in_table:
-        body.append("</table>")
-    if in_list:
-        body.append("</ul>")
-    style = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
-             "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
-             "padding:3px}img{max-width:700px;display:block}")
-    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Reproduction report"
-            f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>\n")
-
-
-def _inline(s: str) -> str:
-    s = html.escape(s).replace("&lt;br&gt;", "<br>")
-    s = re.sub(r"\[([^\]]+)\]\((#[^)\s]+)\)", r'<a href="\2">\1</a>', s)  # internal links
-    return re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", s)
 
 
 def write_report(folder: Path, rows: list[dict[str, Any]], claims: list[dict[str, Any]],
                  figs: list[dict[str, Any]], studies: dict[str, Any], *,
                  robustness: dict[str, Any] | None = None,
-                 robustness_figs: list[dict[str, Any]] | None = None) -> None:
-    """Write ``report.md`` and ``report.html`` atomically."""
-    md = build_markdown(rows, claims, figs, studies, robustness=robustness,
-                        robustness_figs=robustness_figs)
-    atomic_write_text(folder / "report.md", md)
-    atomic_write_text(folder / "report.html", markdown_to_html(md, folder))
+                 robustness_figs: list[dict[str, Any]] | None = None,
+                 command: str | None = None) -> None:
+    """Write ``report.md`` and ``report.html`` atomically into ``folder`` (where the figures'
+    ``file`` paths are relative to)."""
+    kw: dict[str, Any] = {"robustness": robustness, "robustness_figs": robustness_figs,
+                          "command": command or command_text(), "configs": {}}
+    atomic_write_text(folder / "report.md", build_markdown(rows, claims, figs, studies, **kw))
+    md = build_markdown(rows, claims, figs, studies, html=True, **kw)
+    atomic_write_text(folder / "report.html", report_html.to_html(md, slug))

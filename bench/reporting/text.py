@@ -1,9 +1,13 @@
-"""Plain-text tables for the terminal (metrics summary)."""
+"""Tables as text (tabulate): the terminal's metrics summary and the report's Markdown tables."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import Any
+
+from tabulate import tabulate
+
+from bench.reporting.numbers import DASH, seq
 
 
 def status_text(r: dict) -> str:
@@ -17,7 +21,9 @@ def status_text(r: dict) -> str:
         return "ok, but zero input throughout (the controller never acted)"
     return "ok"
 
+
 def _fmt(x: Any, spec: str = ".3g") -> str:
+    """A value for a table cell: floats by ``spec``, None as ``-``, anything else as text."""
     if x is None:
         return "-"
     if isinstance(x, float):
@@ -25,19 +31,40 @@ def _fmt(x: Any, spec: str = ".3g") -> str:
     return str(x)
 
 
+def md_cell(text: Any) -> str:
+    """A Markdown table cell: ``|`` escaped (claim texts contain |θ̂ − θ|), no line break."""
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def md_table(headers: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:
+    """A Markdown (GitHub pipe) table as lines; cells are taken as text (no number parsing)."""
+    body = [[md_cell(c) for c in r] for r in rows]
+    text = tabulate(body, headers=[md_cell(h) for h in headers], tablefmt="github",
+                    disable_numparse=True)
+    return text.splitlines()
+
+
+def _errors(r: dict[str, Any], key: str) -> str:
+    if r["diverged"]:
+        return DASH
+    return " ".join(f"{c}={'-' if v is None else format(v, '.3g')}"
+                    for c, v in zip(r["coords"], r[key] or [], strict=False))
+
+
 def metrics_table(rows: Iterable[dict[str, Any]]) -> str:
-    """A fixed-width table: scenario, controller, RMS errors, final θ̂, effort, divergence."""
-    lines = [
-        f"{'scenario / label':44s} {'controller':18s} {'rms error':26s} {'rms e (t>1s)':26s} "
-        f"{'theta_hat final':40s} {'status'}"
-    ]
+    """The terminal's summary: scenario (or sweep label), controller, RMS errors over the run
+    and over t ≥ 1 s (report coordinates, their units), final θ̂ (at most 6, else their
+    count), status."""
+    out = []
     for r in rows:
-        rms = " ".join(f"{c}={_fmt(v)}" for c, v in zip(r["coords"], r["rms_error"], strict=False))
-        rms1 = " ".join(
-            f"{c}={_fmt(v)}" for c, v in zip(r["coords"], r["rms_error_after_1s"], strict=False)
-        )
-        th = " ".join(_fmt(v, ".4g") for v in r["theta_hat_final"])
-        status = status_text(r)
+        units = list(r.get("units") or [])
+        unit = (units[0] if len(set(units)) == 1 else
+                ", ".join(f"{c} {u}" for c, u in zip(r["coords"], units, strict=False)))
+        th = r["theta_hat_final"] or []
         name = r["scenario"] if r.get("label") in (None, "", r["controller"]) else r["label"]
-        lines.append(f"{name:44s} {r['controller']:18s} {rms:26s} {rms1:26s} {th:40s} {status}")
-    return "\n".join(lines)
+        out.append([name, r["controller"], _errors(r, "rms_error"),
+                    _errors(r, "rms_error_after_1s"), unit,
+                    seq(th) if len(th) <= 6 else f"({len(th)} parameters)", status_text(r)])
+    return tabulate(out, headers=["scenario / label", "controller", "rms error",
+                                  "rms error t ≥ 1 s", "unit", "θ̂ final", "status"],
+                    tablefmt="simple", disable_numparse=True)

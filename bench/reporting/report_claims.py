@@ -1,0 +1,175 @@
+"""The report's claims: the verdict summary, the overview table, one block per claim.
+
+From ``claims.json`` (:func:`bench.evaluation.claims.evaluate_claims`): a summary line
+("51 claims: 23 reproduced · 14 partly · …"), a table with one row per claim (id, source, the
+seeds' wording, the verdict as a coloured badge, how many checks hold, the robustness label)
+and, per claim, a block with its explanation on its own line and one table row per check:
+the quantity, its phrase of the vocabulary, the value (:mod:`bench.reporting.numbers`), the
+rule, ✓ / ✗, and — with the robustness study (:mod:`bench.reporting.mc_report`) — that
+check's robustness in the same row. Claims are listed by id in natural order (C1, C2, …, C5a,
+C5b, …, C10, …, then T*, A*, the others). The vocabulary (phrase → rule, ``claims.toml``'s
+``[vocabulary]``, ``docs/claims_inventory.md`` §1.2) and the unchecked statements follow.
+
+Badges: in HTML a ``<span class="badge v-…">`` (colours in :mod:`bench.reporting.report_html`),
+in the Markdown file a coloured disc (🟢 reproduced, 🟠 partly, 🔴 not reproduced, ⚪ not
+evaluated) before the word, so that the file reads the same in a terminal.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from bench.reporting import mc_report
+from bench.reporting.numbers import DASH, check_rule_text, check_value_text, sig
+from bench.reporting.text import md_table
+
+#: the verdicts in the order of the summary, with their Markdown disc and their CSS class
+VERDICTS = {"reproduced": ("🟢", "v-reproduced"), "partly": ("🟠", "v-partly"),
+            "not reproduced": ("🔴", "v-not"), "not evaluated": ("⚪", "v-none")}
+#: a check's mark (holds → ✓, fails → ✗), in Markdown and in HTML (coloured)
+MARKS = {True: ("✓", '<span class="ok">✓</span>'), False: ("✗", '<span class="ko">✗</span>')}
+#: the order of the claims' id prefixes (the seeds' claims, Tar's, the arms'; others after)
+PREFIXES = ("C", "T", "A")
+
+
+def natural_key(cid: str) -> tuple[int, str, int, str]:
+    """Sort key of a claim id: prefix (C, T, A, then others alphabetically), number, suffix —
+    ``C5a < C5b < C10``."""
+    m = re.fullmatch(r"([A-Za-z]*)(\d*)(.*)", cid)
+    pre, num, rest = (m.group(1), m.group(2), m.group(3)) if m else (cid, "", "")
+    rank = PREFIXES.index(pre) if pre in PREFIXES else len(PREFIXES)
+    return rank, pre, int(num) if num else -1, rest
+
+
+def sort_claims(claims: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The claims by id in natural order (:func:`natural_key`)."""
+    return sorted(claims, key=lambda c: natural_key(str(c["id"])))
+
+
+def counts(claims: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """Number of claims per verdict, in :data:`VERDICTS` order (then any other verdict)."""
+    n = Counter(str(c["verdict"]) for c in claims)
+    return {v: n[v] for v in [*VERDICTS, *sorted(set(n) - set(VERDICTS))] if n[v]}
+
+
+def badge(verdict: str, html: bool) -> str:
+    """A verdict as a badge: an HTML span, or a coloured disc and the word in bold."""
+    disc, css = VERDICTS.get(verdict, ("⚪", "v-none"))
+    if html:
+        return f'<span class="badge {css}">{verdict}</span>'
+    return f"{disc} **{verdict}**"
+
+
+def summary_line(claims: Sequence[Mapping[str, Any]], html: bool) -> str:
+    """``51 claims: 23 reproduced · 14 partly · 13 not reproduced · 1 not evaluated`` (badges)."""
+    parts = [f"{n} {badge(v, html)}" for v, n in counts(claims).items()]
+    return f"**{len(claims)} claims:** " + " · ".join(parts)
+
+
+def anchor(cid: str) -> str:
+    """The anchor of a claim's block (its heading ``Claim <id>``, report.py's ``slug``)."""
+    return f"claim-{cid.lower()}"
+
+
+def _held(cl: Mapping[str, Any]) -> str:
+    hs = [c.get("holds") for c in cl["checks"]]
+    out = f"{sum(h is True for h in hs)}/{len(hs)} hold"
+    na = sum(h is None for h in hs)
+    return out + (f", {na} n/a" if na else "")
+
+
+def _robustness(summary: Mapping[str, Any] | None) -> dict[str, Mapping[str, Any]]:
+    return {cl["id"]: cl for cl in (summary or {}).get("claims", [])}
+
+
+def _rob_label(rob: Mapping[str, Any] | None) -> str:
+    if rob is None or rob["label"] == "not evaluated":
+        return DASH
+    return f"{rob['label']} (N = {rob['n']})"
+
+
+def overview(claims: Sequence[Mapping[str, Any]], html: bool,
+             robustness: Mapping[str, Any] | None = None) -> list[str]:
+    """The summary line and the table of claims, one row each (id links to its block)."""
+    rob = _robustness(robustness)
+    heads = ["id", "source", "claim", "verdict", "checks", *(["robustness"] if robustness else [])]
+    rows = []
+    for cl in sort_claims(claims):
+        cells = [f"[{cl['id']}](#{anchor(str(cl['id']))})", cl["source"], cl["wording"],
+                 badge(str(cl["verdict"]), html), _held(cl)]
+        if robustness:
+            cells.append(_rob_label(rob.get(cl["id"])))
+        rows.append(cells)
+    return [summary_line(claims, html), "", *md_table(heads, rows)]
+
+
+def check_rows(cl: Mapping[str, Any], rob: Mapping[str, Any] | None,
+               with_robustness: bool, html: bool = False) -> list[list[str]]:
+    """One row per check: quantity, phrase, value, rule, ✓/✗ (``n/a: why``), robustness."""
+    by_index = {c["index"]: c for c in (rob or {}).get("checks", [])}
+    rows = []
+    for i, c in enumerate(cl["checks"]):
+        h = c.get("holds")
+        mark = MARKS[h][int(html)] if h is not None else (
+            f"n/a: {c['missing']}" if c.get("missing") else "n/a")
+        row = [c["text"], c.get("phrase") or "", check_value_text(c), check_rule_text(c), mark]
+        if with_robustness:
+            rc = by_index.get(i)
+            row.append(DASH if rc is None else mc_report.check_text(rc, h))
+        rows.append(row)
+    return rows
+
+
+def blocks(claims: Sequence[Mapping[str, Any]], html: bool,
+           robustness: Mapping[str, Any] | None = None) -> list[str]:
+    """Per claim: a heading ``Claim <id>``, the verdict and source, the wording, the
+    explanation on its own line, the table of its checks."""
+    rob = _robustness(robustness)
+    heads = ["check", "phrase", "value", "rule", "holds", *(["robustness"] if robustness else [])]
+    out: list[str] = []
+    for cl in sort_claims(claims):
+        r = rob.get(cl["id"])
+        line = f"{badge(str(cl['verdict']), html)} · {cl['source']}"
+        if robustness:
+            line += f" · robustness: {_rob_label(r)}"
+        body = [f"#### Claim {cl['id']}", "", line, "", f"> {cl['wording']}", ""]
+        if cl.get("explanation"):
+            body += [f"*{cl['explanation']}*", ""]
+        body += [*md_table(heads, check_rows(cl, r, bool(robustness), html)), ""]
+        out += (['<div class="claim" markdown="1">', "", *body, "</div>", ""] if html
+                else body)
+    return out
+
+
+def rule_text(ru: Mapping[str, Any]) -> str:
+    """A vocabulary rule as text: ``x < 0.95``, ``0.8 ≤ x ≤ 1.25``, ``printed −0.5 ≤ x ≤
+    printed +0.5``, extra fields after (``(mode = …)``)."""
+    extra = ", ".join(f"{k} = {v}" for k, v in ru.items()
+                      if k not in ("op", "lo", "hi", "lo_offset", "hi_offset"))
+    if "lo_offset" in ru:
+        lo = f"printed {ru['lo_offset']:+g}"
+        hi = f"printed {ru.get('hi_offset', 0.0):+g}"
+    else:
+        lo, hi = sig(ru["lo"]), sig(ru.get("hi", 0.0))
+    txt = f"{lo} ≤ x ≤ {hi}" if ru["op"] == "between" else f"x {ru['op']} {lo}"
+    return txt + (f" ({extra})" if extra else "")
+
+
+def vocabulary(table: Mapping[str, Any] | None = None) -> list[str]:
+    """The vocabulary of the rules, then the statements no run checks (``[[unchecked]]``)."""
+    if table is None:
+        from bench.evaluation.claims import load_table
+
+        table = load_table()
+    out = ["Vocabulary: each phrase of the seeds has one rule (`bench/data/claims.toml`, "
+           "from `docs/claims_inventory.md` §1.2; fixed before any result was looked at).", ""]
+    rows = [[vid, e["words"], "; ".join(rule_text(ru) for ru in e["rules"]), e["why"]]
+            for vid, e in table["vocabulary"].items()]
+    out += [*md_table(["phrase", "the seeds' words", "rule", "why"], rows), "",
+            "Statements of the seeds not checked here (a new set-up is needed, or they cannot "
+            "be checked):", ""]
+    return out + [f"- **{u['id']}** ({u['source']}): {u['words']}. *{u['reason']}*"
+                  for u in table["unchecked"]]

@@ -1,0 +1,39 @@
+"""The terminal's tables and the report's Markdown tables (bench.reporting.text, tabulate)."""
+
+from __future__ import annotations
+
+from bench.reporting.text import md_table, metrics_table
+
+
+def _row(**kw):
+    base = {"scenario": "rt-equivalent", "controller": "kelly", "label": "kelly",
+            "coords": ["r", "phi"], "units": ["m", "rad"], "rms_error": [0.00588, 0.00241],
+            "rms_error_after_1s": [0.001, 0.002], "theta_hat_final": [14.97, 5.013, 8.3],
+            "rms_effort": [65.1, 61.3], "diverged": False}
+    return {**base, **kw}
+
+
+def test_metrics_table():
+    lines = metrics_table([_row(), _row(controller="slotine_li", label="slotine_li", diverged=True,
+                                        diverged_at=0.808, diverged_reason="tracking error",
+                                        rms_error=[None, None], rms_error_after_1s=[None, None]),
+                           _row(label="kelly lambda=5", theta_hat_final=[1.0] * 40)]).splitlines()
+    assert lines[0].split() == ["scenario", "/", "label", "controller", "rms", "error", "rms",
+                                "error", "t", "≥", "1", "s", "unit", "θ̂", "final", "status"]
+    assert set(lines[1]) <= {"-", " "}
+    body = lines[2:]
+    assert len(body) == 3
+    assert "r=0.00588 phi=0.00241" in body[0] and "r m, phi rad" in body[0]
+    assert "14.97, 5.013, 8.3" in body[0] and body[0].rstrip().endswith("ok")
+    assert "diverged at t = 0.808 s (tracking error)" in body[1] and "r=" not in body[1]
+    assert body[2].startswith("kelly lambda=5") and "(40 parameters)" in body[2]
+    one = metrics_table([_row(coords=["x", "y"], units=["m", "m"])]).splitlines()[2]
+    assert " m " in one and "x m" not in one  # one unit for all coordinates
+    at = lines[0].index("controller")  # aligned columns
+    assert [ln[at:].split()[0] for ln in body] == ["kelly", "slotine_li", "kelly"]
+
+
+def test_md_table_escapes_and_keeps_text():
+    lines = md_table(["a", "b"], [["|θ̂ − θ|", "0010"], ["x", "1e-5"]])
+    assert lines[0].startswith("| a") and set(lines[1]) <= {"|", "-", " "}
+    assert "\\|θ̂ − θ\\|" in lines[2] and "0010" in lines[2] and "1e-5" in lines[3]
