@@ -60,10 +60,11 @@ class LogBar(tqdm):  # type: ignore[type-arg]
 
     def close(self) -> None:
         """Print the final line (if anything was done since the last one), then close."""
-        if not self.disable and self.n:
+        disabled: bool = bool(getattr(self, "disable", True))
+        if not disabled and self.n:
             self._last_line = -float("inf")
             self.display()
-        self.disable = True  # tqdm's own close would redraw with a carriage return
+        self.disable: bool = True  # tqdm's own close would redraw with a carriage return
         super().close()
 
 

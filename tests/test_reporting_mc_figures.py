@@ -42,7 +42,7 @@ def test_distribution_labels_and_counts() -> None:
     assert ax.get_ylabel() == mf.metric_label(TOTAL) == mf.METRIC_LABELS[TOTAL]
     assert ax.get_xlabel() == "controller"
     ticks = [t.get_text() for t in ax.get_xticklabels()]
-    assert ticks == ["R. Kelly\n(n = 5)", "Slotine-Li\n(n = 4, 1 diverged)"]
+    assert ticks == ["Kelly\n(n = 5)", "Slotine-Li\n(n = 4, 1 diverged)"]
     assert _points(ax) == 9  # the diverged episode is counted, never drawn as a value
     plt.close(fig)
 
@@ -56,7 +56,7 @@ def test_paired_differences_with_the_summarys_ci() -> None:
     assert ax.get_ylabel() == f"paired difference of\n{mf.METRIC_LABELS[TOTAL]}"
     assert ax.get_xlabel() == "pair of controllers (Wilcoxon signed-rank p)"
     assert [t.get_text() for t in ax.get_xticklabels()] == [
-        "R. Kelly − Slotine-Li\n(n = 4, p = 0.12)"]
+        "Kelly − Slotine-Li\n(n = 4, p = 0.12)"]
     assert _points(ax) == 4  # the episodes where both ran their course
     (bar,) = ax.containers  # the error bar: the mean and the CI from summary.json
     (seg,) = bar.lines[2]  # type: ignore[attr-defined]
@@ -75,9 +75,9 @@ def test_metric_against_the_draws() -> None:
                                               r"initial estimates $\hat\theta(0)/\theta$ [1]"]
     assert axes[0].get_ylabel() == mf.METRIC_LABELS[TOTAL]
     assert [_points(a) for a in axes] == [9, 9]
-    assert [t.get_text() for t in axes[0].get_legend().get_texts()] == ["R. Kelly", "Slotine-Li"]
+    assert [t.get_text() for t in axes[0].get_legend().get_texts()] == ["Kelly", "Slotine-Li"]
     plt.close(fig)
-    assert mf.metric_label("rms_error[phi]") == r"RMS error: angle error $\varphi_e$ [rad]"
+    assert mf.metric_label("rms_error[phi]") == r"RMS error: angle error $\varphi_{e}$ [rad]"
     assert mf.draw_label("gamma_inv[2]") == r"adaptation gain $\Gamma^{-1}$, entry 2"
 
 

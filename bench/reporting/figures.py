@@ -9,7 +9,9 @@ that lists the number in ``bench/experiments/scenarios.py``). Runs are named by 
 ``{controller = ..., study = ..., point = [[key, value], ...]}`` on the figure's scenario, or,
 in the older form, the text of a run id, read back into its RunId (and refused unless it is
 the canonical text of that RunId). :func:`figure_specs` keeps the figures whose runs are
-present; :func:`make_figures` renders them.
+present; :func:`make_figures` renders them, with the names, styles, units and titles of
+:mod:`bench.reporting.style` (``docs/figures.md``) and an entry's ``note`` printed under its
+figure (Figs. T.1-T.2: why two of their curves coincide).
 
 The arms chapter's figures (``A.*``, ours: no seed has an arm) compare Kelly and Slotine-Li
 per PUMA 560 scenario: the six joint errors (``joint_errors``, one panel per joint), the
@@ -31,9 +33,8 @@ from typing import Any
 from bench.errors import AdaptiveBenchError
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import REPORT_PAIR, SCENARIOS, SWEEPS, get_scenario
+from bench.progress import progress
 from bench.reporting.plots import (
-    PRETTY,
-    SWEEP_STYLES,
     Line,
     desired_xy_figure,
     feedback_diagram,
@@ -42,6 +43,17 @@ from bench.reporting.plots import (
     plot_quantity,
     plot_theta_relerr_summary,
     save_figure,
+)
+from bench.reporting.style import (
+    SWEEP_STYLES,
+    TITLE_SIZE,
+    add_note,
+    display_name,
+    figure_title,
+    param_label,
+    param_symbol,
+    themed,
+    title_chars,
 )
 from bench.results import load_run
 
@@ -66,6 +78,7 @@ class CatalogueEntry:
         compare: ``"controllers"``, ``"values"`` or ``"runs"``.
         at: the sweep value of a ``"controllers"`` comparison on a sweep.
         runs: explicit runs (``compare = "runs"``).
+        note: a note drawn under the figure (e.g. why two curves coincide), or ``""``.
     """
 
     number: str
@@ -76,6 +89,7 @@ class CatalogueEntry:
     compare: str
     at: Any = None
     runs: tuple[RunId, ...] = ()
+    note: str = ""
 
     @property
     def scenario(self) -> str:
@@ -157,7 +171,7 @@ def catalogue(path: Path = FIGURES_FILE) -> list[CatalogueEntry]:
                                        else _declared_chapter(src))
         runs = tuple(_explicit_run(n, sc, r) for r in f.get("runs", ()))
         out.append(CatalogueEntry(n, f["caption"], f["quantity"], src, chapter, compare,
-                                  f.get("at"), runs))
+                                  f.get("at"), runs, f.get("note", "")))
     numbers = [e.number for e in out]
     missing = sorted(set(declared) - set(numbers))
     dup = sorted({n for n in numbers if numbers.count(n) > 1})
@@ -178,14 +192,20 @@ class FigureSpec:
         return self.entry.number
 
     @property
-    def caption(self) -> str:
-        """The caption with what was run: ``<seed caption> (<scenario or sweep>)``."""
+    def what(self) -> str:
+        """What was run: the scenario or sweep (a sweep's values: its controller, the
+        varied parameter and its scenario)."""
         e = self.entry
-        what = e.source
         if e.compare == "values":
             sw = SWEEPS[e.source]
-            what = f"{e.source}: {PRETTY[sw.controllers[0]]}, {sw.key} varied, {sw.scenario}"
-        return f"{e.caption} ({what})"
+            return (f"{e.source}: {display_name(sw.controllers[0])}, {param_symbol(sw.key)} "
+                    f"varied, {sw.scenario}")
+        return e.source
+
+    @property
+    def caption(self) -> str:
+        """The caption with what was run: ``<seed caption> (<what>)``."""
+        return f"{self.entry.caption} ({self.what})"
 
 
 def _lines(e: CatalogueEntry, have: dict[str, dict[str, Any]]) -> tuple[Line, ...]:
@@ -195,12 +215,13 @@ def _lines(e: CatalogueEntry, have: dict[str, dict[str, Any]]) -> tuple[Line, ..
         return [r for r in rids if str(r) in have]
 
     if e.compare == "runs":
-        return tuple(Line(r, PRETTY[r.controller]) for r in present(list(e.runs)))
+        return tuple(Line(r, display_name(r.controller)) for r in present(list(e.runs)))
     sw = SWEEPS.get(e.source)
     if e.compare == "values":
         assert sw is not None, e
         c = sw.controllers[0]
-        return tuple(Line(sw.run_id(v, c), f"{sw.key} = {v}", SWEEP_STYLES[i % 4])
+        return tuple(Line(sw.run_id(v, c), param_label(sw.key, v),
+                          SWEEP_STYLES[i % len(SWEEP_STYLES)])
                      for i, v in enumerate(sw.values) if str(sw.run_id(v, c)) in have)
     if sw is None:
         if e.source not in SCENARIOS:  # a scenario of an optional robot not installed
@@ -209,7 +230,7 @@ def _lines(e: CatalogueEntry, have: dict[str, dict[str, Any]]) -> tuple[Line, ..
     else:
         at = sw.values[0] if e.at is None else e.at
         rids = [sw.run_id(at, c) for c in sw.controllers]
-    return tuple(Line(r, PRETTY[r.controller]) for r in present(rids))
+    return tuple(Line(r, display_name(r.controller)) for r in present(rids))
 
 
 def figure_specs(rows: list[dict[str, Any]]) -> list[FigureSpec]:
@@ -226,9 +247,29 @@ def figure_specs(rows: list[dict[str, Any]]) -> list[FigureSpec]:
     return specs
 
 
+def _draw(spec: FigureSpec, data: Any) -> Any:
+    """The figure of ``spec`` (untitled); ``data(run)`` loads a run."""
+    q = spec.entry.quantity
+    if q == "diagram":
+        return feedback_diagram()
+    if q == "desired_xy":
+        d = data(spec.lines[0].run)
+        return desired_xy_figure(d["t"], d["report_desired"])
+    if q.startswith("desired:"):
+        return plot_quantity([(data(spec.lines[0].run), Line("", "desired"))], q)
+    runs = [(data(ln.run), ln) for ln in spec.lines]
+    if q in MULTI_PANEL:
+        return MULTI_PANEL[q](runs)
+    if q == "ee_error":
+        return plot_ee_error(runs)
+    return plot_quantity(runs, q)
+
+
 def make_figures(folder: Path, rows: list[dict[str, Any]], quiet: bool = False) -> list[dict]:
-    """Render every figure; return ``[{number, caption, file, scenario, chapter}]`` in
-    report order."""
+    """Render every figure to ``folder/figures/fig_<number>.png``, titled "Fig. <number> —
+    <caption>" (at most two lines), with the catalogue's note under it; progress on stderr
+    unless ``quiet``. Returns ``[{number, caption, file, scenario, chapter, title}]`` in
+    report order (``title``: the title as drawn)."""
     cache: dict[RunId | str, dict[str, Any]] = {}
 
     def data(rid: RunId | str) -> dict[str, Any]:
@@ -237,29 +278,22 @@ def make_figures(folder: Path, rows: list[dict[str, Any]], quiet: bool = False) 
         return cache[rid]
 
     out = []
-    for spec in figure_specs(rows):
-        q = spec.entry.quantity
-        if q == "diagram":
-            fig = feedback_diagram()
-        elif q == "desired_xy":
-            d = data(spec.lines[0].run)
-            fig = desired_xy_figure(d["t"], d["report_desired"])
-        elif q.startswith("desired:"):
-            fig = plot_quantity([(data(spec.lines[0].run), Line("", "desired", "-"))], q)
-        elif q in MULTI_PANEL:
-            fig = MULTI_PANEL[q]([(data(ln.run), ln) for ln in spec.lines])
-        elif q == "ee_error":
-            fig = plot_ee_error([(data(ln.run), ln) for ln in spec.lines])
-        else:
-            fig = plot_quantity([(data(ln.run), ln) for ln in spec.lines], q)
-        title = f"Fig. {spec.number}: {spec.caption}"
-        if q in MULTI_PANEL:
-            fig.suptitle(title, fontsize=9, wrap=True)
-        else:
-            fig.axes[0].set_title(title, fontsize=8, wrap=True)
-        fig.tight_layout()
-        rel = f"figures/fig_{spec.number}.png"
-        save_figure(fig, folder / rel)
-        out.append({"number": spec.number, "caption": spec.caption, "file": rel,
-                    "scenario": spec.entry.scenario, "chapter": spec.entry.chapter})
+    specs = figure_specs(rows)
+    with themed(), progress(len(specs), "figures", unit="figure", quiet=quiet) as bar:
+        for spec in specs:
+            fig = _draw(spec, data)
+            title = figure_title(spec.number, spec.entry.caption,
+                                 title_chars(float(fig.get_figwidth())), spec.what)
+            if spec.entry.quantity in MULTI_PANEL:
+                fig.suptitle(title, fontsize=TITLE_SIZE)
+            else:
+                fig.axes[0].set_title(title, fontsize=TITLE_SIZE)
+            if spec.entry.note:
+                add_note(fig.axes[0], spec.entry.note)
+            rel = f"figures/fig_{spec.number}.png"
+            save_figure(fig, folder / rel)
+            out.append({"number": spec.number, "caption": spec.caption, "file": rel,
+                        "scenario": spec.entry.scenario, "chapter": spec.entry.chapter,
+                        "title": title})
+            bar.update()
     return out

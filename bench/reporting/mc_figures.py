@@ -14,7 +14,8 @@ rows (one per episode and controller) and the summary's statistics:
   against its threshold(s), one panel per claim.
 
 Labels and units come from :data:`METRIC_LABELS`, :data:`DRAW_LABELS` and
-:data:`bench.reporting.plots.LABELS`; colours from :data:`bench.reporting.plots.STYLE`.
+:data:`bench.reporting.style.LABELS`; controller names and colours from
+:mod:`bench.reporting.style` (``docs/figures.md``), as in every other figure.
 :func:`write_study_figures` writes ``DIR/figures/{distribution,paired,draws}.png``;
 :func:`robustness_figures` the report's ``figures/mc_*.png``.
 """
@@ -35,7 +36,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from bench.mc.study import TOTAL
-from bench.reporting.plots import LABELS, PRETTY, STYLE, save_figure
+from bench.reporting.plots import save_figure
+from bench.reporting.style import LABELS, display_name, line_style
 
 #: metric column -> axis label with unit (a ``name[coord]`` column: the name's label and the
 #: coordinate's, see :func:`metric_label`)
@@ -97,11 +99,11 @@ def draw_label(col: str) -> str:
 
 
 def _pretty(c: str) -> str:
-    return PRETTY.get(c, c)
+    return display_name(c)
 
 
 def _colour(c: str) -> str | None:
-    return STYLE.get(c, ("-", None))[1]
+    return line_style(c)[0]
 
 
 def _value(r: Mapping[str, Any], metric: str) -> float | None:
