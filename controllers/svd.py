@@ -6,11 +6,11 @@ The non-orthodox rules have the form :math:`\\dot{\\hat p} = \\gamma\\,\\Xi^+ b`
 
 .. math::
 
-    \\Xi^+ = \\sum_{\\sigma_i \\ge \\sigma_{\\min}} \\sigma_i^{-1} v_i u_i^T, \\qquad
+    \\Xi^+ = \\sum_{\\sigma_i > \\sigma_{\\min}} \\sigma_i^{-1} v_i u_i^T, \\qquad
     \\sigma_{\\min} = \\max(\\epsilon_{\\mathrm{rel}}\\,\\sigma_{\\max}, \\epsilon_{\\mathrm{abs}}).
 
 Small singular values are *truncated*, not damped: a direction :math:`v_i` with
-:math:`\\sigma_i < \\sigma_{\\min}` is not inverted and the estimate does not move along it in
+:math:`\\sigma_i \\le \\sigma_{\\min}` is not inverted and the estimate does not move along it in
 this step. With exact data :math:`\\Xi^+ b = \\Xi^+\\Xi(p - \\hat p)` is the orthogonal
 projection of the estimation error onto the retained right singular vectors, so a step
 never exceeds the error itself, whatever :math:`\\sigma_i`; truncation bounds the amplification
@@ -22,7 +22,8 @@ units. An absolute floor matters when :math:`b` is inconsistent with :math:`\\Xi
 (:math:`\\sigma_{\\max} \\to 0`), e.g. with the acceleration of the previous control period
 (MuJoCo's ``qacc`` after ``mj_step``): on the RT-robot's §3.2 run at 1 kHz the estimates wander
 by up to 100 % with :math:`\\epsilon_{\\mathrm{abs}} = 0` and stay within 4 % with
-:math:`\\epsilon_{\\mathrm{abs}} = 3` (tests/test_tar_controllers.py).
+:math:`\\epsilon_{\\mathrm{abs}} = 3` (tests/test_controllers_tar.py). The pseudo-inverse is
+``scipy.linalg.pinv`` with this level as its absolute tolerance (:func:`pinv_step`).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from controllers.base import Array
 from controllers.params import Params, param
@@ -51,8 +53,20 @@ class SVDTuning(Params):
         return self.svd_gamma * pinv_step(A, b, self.svd_threshold, self.svd_atol)
 
 
+def cutoff(A: Array, threshold: float, atol: float = 0.0) -> float:
+    """The truncation level :math:`\\sigma_{\\min} = \\max(\\epsilon_{\\mathrm{rel}}\\,\\sigma_{\\max},
+    \\epsilon_{\\mathrm{abs}})` of ``A`` (units of σ)."""
+    s_max = float(np.linalg.norm(A, 2)) if A.size else 0.0
+    return max(threshold * s_max, atol)
+
+
 def pinv_step(A: Array, b: Array, threshold: float, atol: float = 0.0) -> Array:
-    """Return :math:`A^+ b` with singular values below ``max(threshold·σ_max, atol)`` dropped.
+    """Return :math:`A^+ b` with singular values up to ``max(threshold·σ_max, atol)`` dropped.
+
+    ``scipy.linalg.pinv`` keeps the singular values above ``atol + rtol·σ_max``; it is given
+    the module's level :func:`cutoff` as ``atol`` and ``rtol = 0``, so the rule is the
+    module's. A singular value exactly at the level is dropped (scipy's strict inequality),
+    so a zero singular value is never inverted, even with both thresholds 0.
 
     Args:
         A: matrix (n × p), e.g. :math:`\\Xi(q, \\dot q, \\ddot q)` [N or N m per parameter unit].
@@ -64,8 +78,7 @@ def pinv_step(A: Array, b: Array, threshold: float, atol: float = 0.0) -> Array:
         The minimum-norm least-squares solution restricted to the retained singular
         directions (p,); zero when every singular value is truncated.
     """
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
-    if s.size == 0 or s[0] <= 0.0:
+    A = np.asarray(A, dtype=float)
+    if A.size == 0:
         return np.zeros(A.shape[1])
-    keep = s >= max(threshold * s[0], atol)
-    return Vt[keep].T @ ((U[:, keep].T @ b) / s[keep])
+    return np.asarray(scipy.linalg.pinv(A, atol=cutoff(A, threshold, atol), rtol=0.0) @ b)

@@ -498,14 +498,19 @@ def test_config_prints_nothing_before_an_error(capsys):
 
 
 def test_config_of_a_controller_is_what_run_uses(capsys):
-    from bench.experiments.config import to_toml
+    import tomllib
+
     from bench.experiments.scenarios import get_scenario
 
     texts = {}
     for c in ("kelly", "slotine_li"):
         assert main(["config", "xy-exp-flex-diagonal", "--controller", c]) == 0
         texts[c] = capsys.readouterr().out
-        body = texts[c].split("\n", 1)[1]
-        assert body == to_toml(get_scenario("xy-exp-flex-diagonal").effective({}, c))
+        data = tomllib.loads(texts[c])
+        flat = {k: v for k, v in data.items() if not isinstance(v, dict)}
+        flat.update({f"{t}.{k}": v for t, sec in data.items() if isinstance(sec, dict)
+                     for k, v in sec.items()})
+        cfg = get_scenario("xy-exp-flex-diagonal").effective({}, c)
+        assert flat == {k: v for k, v in cfg.items() if v is not None}
         assert f"controller {c}" in texts[c].splitlines()[0]
     assert texts["kelly"] != texts["slotine_li"]  # §5.4.2: ω0x per controller

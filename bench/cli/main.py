@@ -1,4 +1,4 @@
-"""Command line: ``python -m bench {list,run,config,bench,tune,perf,video,show,compare}``.
+"""Command line: ``python -m bench {list,run,config,suite,tune,mc,perf,video,show,compare}``.
 
 Bad input (unknown scenario, controller or key; a value out of range; a path that cannot be
 read or written) exits with status 2 and one line on stderr naming it and the valid choices or
@@ -21,8 +21,20 @@ from bench.errors import AdaptiveBenchError, ConfigError
 #: set (to anything but "" or "0") to re-raise unexpected errors with their traceback
 DEBUG_ENV = "ADAPTIVE_BENCH_DEBUG"
 #: the help of ``--controller``: a registered name or a reference to a user's class
-CONTROLLER_HELP = ("a registered name (see `list`), or your own Controller subclass as "
-                   "FILE.py:CLASS or MODULE:CLASS (README: Your own controller)")
+CONTROLLER_HELP = ("a registered controller (python -m bench list), or your own Controller "
+                   "subclass as FILE.py:CLASS or MODULE:CLASS (README: Your own controller)")
+#: the top-level help's description and epilog (plain text: no markup reaches a terminal)
+DESCRIPTION = ("adaptive-bench: adaptive robot controllers compared on MuJoCo models\n"
+               "(WFW report 91.044, J.K. Tar chapter 4).")
+EPILOG = """\
+start with:
+  python -m bench list                          every scenario, controller, robot, ...
+  python -m bench run rt-equivalent --controller kelly
+  python -m bench config rt-equivalent          the values a run reads, with their origin
+  python -m bench COMMAND --help                the arguments of a command
+
+exit status: 0 done, 2 bad input (one line naming it and the valid choices),
+130 interrupted, 1 internal error (ADAPTIVE_BENCH_DEBUG=1 shows the traceback)"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -48,22 +60,9 @@ def _positive_int(text: str) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    import controllers
-    from bench.experiments.scenarios import SCENARIOS, SWEEPS
+    from bench.cli.listing import list_command
 
-    lines = ["scenarios:"]
-    for sc in SCENARIOS.values():
-        figs = f" (Fig. {sc.figures[0]}–{sc.figures[-1]})" if sc.figures else ""
-        lines.append(f"  {sc.name:28s} {sc.section}{figs}: {sc.description}")
-    lines.append("sweeps:")
-    for sw in SWEEPS.values():
-        lines.append(f"  {sw.name:28s} {sw.scenario}: {sw.key} in {list(sw.values)}")
-    lines.append("controllers:")
-    for name, cls in controllers.CONTROLLERS.items():
-        doc = (cls.__doc__ or "").strip().splitlines()[0]
-        lines.append(f"  {name:28s} {doc}")
-    print("\n".join(lines))
-    return 0
+    return list_command(args)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -104,25 +103,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_config(args: argparse.Namespace) -> int:
-    from bench.experiments.config import to_toml
-    from bench.experiments.scenarios import get_scenario
+    from bench.cli.config_view import config_command
 
-    sc = get_scenario(args.scenario)
-    of = ""
-    if args.controller is not None:
-        import controllers
-
-        controllers.get(args.controller)
-        of = f", controller {args.controller}"
-    # the whole text first: nothing reaches stdout before an error
-    cfg = sc.effective(config_overrides(args), args.controller)
-    if args.controller is not None:  # refuse what run would refuse: build it, don't run it
-        from bench.experiments.episode import check_buildable
-
-        check_buildable(cfg, args.controller)
-    text = f"# effective configuration of {sc.name} ({sc.section}{of})\n" + to_toml(cfg)
-    print(text, end="")
-    return 0
+    return config_command(args)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -182,95 +165,176 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m bench", description=__doc__.splitlines()[0])
-    p.add_argument("--version", action="version", version=f"adaptive-bench {_version()}")
-    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
-    sub.add_parser("list", help="list scenarios, sweeps and controllers")
+    """The command line's parser: every argument has a help line (what, unit, default)."""
+    from bench.cli.tune import DEFAULT_METRIC, DEFAULT_SEED, DEFAULT_TRIALS
+
+    p = _Parser(prog="python -m bench", description=DESCRIPTION, epilog=EPILOG,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"adaptive-bench {_version()}",
+                   help="print the installed version and exit")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser, metavar="COMMAND")
 
     def with_cfg(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key")
-        sp.add_argument("--config", metavar="FILE.toml", help="configuration file")
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="override a configuration key, e.g. duration=5 or kelly.lambda=10 "
+                             "(repeatable; python -m bench config SCENARIO lists the keys)")
+        sp.add_argument("--config", metavar="FILE.toml",
+                        help="read configuration keys from a TOML file (top-level keys and "
+                             "[owner] tables); --set wins over it")
 
-    r = sub.add_parser("run", help="run one scenario with one controller")
-    r.add_argument("scenario", nargs="?", help="a registered scenario (or use --robot-file)")
+    def jobs(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--jobs", type=_positive_int, default=1, metavar="N",
+                        help="worker processes (default: 1)")
+
+    def quiet(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--quiet", action="store_true", help="no progress output on stderr")
+
+    ls = sub.add_parser("list", help="list scenarios, sweeps, controllers, robots, "
+                                     "trajectories, studies, observers and chapters",
+                        description="Every registered name, one line each.")
+    ls.add_argument("--json", action="store_true", help="print one JSON object of lists")
+
+    r = sub.add_parser("run", help="run one scenario with one controller",
+                       description="Run one episode and print its metrics.")
+    r.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                   help="a registered scenario (python -m bench list); omitted with --robot-file")
     r.add_argument("--robot-file", metavar="PATH",
-                   help="an arm's MJCF or URDF file: run it with no code (see README)")
-    r.add_argument("--controller", required=True, help=CONTROLLER_HELP)
-    r.add_argument("--json", action="store_true", help="print one JSON object")
-    r.add_argument("--save", metavar="FILE.npz", help="store the time series")
+                   help="an arm's MJCF (.xml) or URDF (.urdf) file, run with no code: 5 s of "
+                        "its exciting trajectory at 1 ms (README: Your own arm, no code)")
+    r.add_argument("--controller", required=True, metavar="NAME", help=CONTROLLER_HELP)
+    r.add_argument("--json", action="store_true",
+                   help="print the metrics as one JSON object instead of a table")
+    r.add_argument("--save", metavar="FILE.npz",
+                   help="also store the time series in FILE.npz (for show and compare)")
     with_cfg(r)
-    c = sub.add_parser("config", help="print a scenario's effective configuration (TOML)")
-    c.add_argument("scenario")
+
+    c = sub.add_parser("config", help="print a scenario's effective configuration (TOML)",
+                       description="Print the values a run reads, each marked with its origin "
+                                   "(--set, --config, scenario, §5.3 design, robot default, "
+                                   "declared default).")
+    c.add_argument("scenario", metavar="SCENARIO",
+                   help="a registered scenario (python -m bench list)")
     c.add_argument("--controller", metavar="NAME",
-                   help="the configuration as `run --controller NAME` uses it")
+                   help="the configuration as run --controller NAME reads it (default: every "
+                        "controller's keys)")
     with_cfg(c)
+
     b = sub.add_parser("suite", aliases=["bench"],
-                       help="run the whole benchmark and write results/ (make bench)")
-    b.add_argument("--out", default="results")
-    b.add_argument("--jobs", type=_positive_int, default=1)
-    b.add_argument("--quiet", action="store_true")
-    b.add_argument("--only", action="append", metavar="CHAPTER",
+                       help="run the whole benchmark and write the results folder (make bench)",
+                       description="Run the scenarios, sweeps and studies (all, or a selection) "
+                                   "and write the report, figures and metrics.")
+    b.add_argument("--out", default="results", metavar="DIR",
+                   help="results folder; finished runs there are reused (default: results)")
+    jobs(b)
+    quiet(b)
+    b.add_argument("--only", "--chapter", action="append", metavar="CHAPTER", dest="only",
                    help="restrict to a chapter as the scenarios, sweeps and studies declare "
-                        "them (3, 4, 5, tar; repeatable)")
+                        "them, e.g. 3, 4, 5 or tar (repeatable; python -m bench list shows the "
+                        "chapters; default: all)")
     b.add_argument("--scenario", action="append", metavar="NAME",
-                   help="restrict to a scenario (repeatable)")
+                   help="restrict to a scenario or sweep, without the studies (repeatable; "
+                        "default: all)")
     b.add_argument("--controller", action="append", metavar="NAME",
-                   help="restrict to a controller (repeatable; as `run --controller`)")
+                   help="restrict to a controller (repeatable, as run --controller; "
+                        "default: all)")
     b.add_argument("--mc", type=_positive_int, metavar="N",
-                   help="episodes of the claims' robustness study (default: "
-                        "bench/data/robustness.toml's; `make bench-mc`: 200)")
+                   help="episodes of the claims' robustness study (default: those of "
+                        "bench/data/robustness.toml; make bench-mc: 200)")
+
     t = sub.add_parser("tune", help="pick the value of a key minimising J_e (appendix G), "
-                                    "or search a controller's gains (--optimize)")
-    t.add_argument("scenario")
-    t.add_argument("--controller", required=True, help=CONTROLLER_HELP)
-    t.add_argument("--param", help="the key of the grid (App. G; not with --optimize)")
-    t.add_argument("--values", nargs="+", help="the values of the grid")
+                                    "or search a controller's gains (--optimize)",
+                       description="The J_e table of appendix G over the values of one key, "
+                                   "or a seeded search over the gains a controller declares.")
+    t.add_argument("scenario", metavar="SCENARIO",
+                   help="a registered scenario (python -m bench list)")
+    t.add_argument("--controller", required=True, metavar="NAME", help=CONTROLLER_HELP)
+    t.add_argument("--param", metavar="KEY",
+                   help="the configuration key of the grid, one the run reads, e.g. lambda "
+                        "(App. G; not with --optimize)")
+    t.add_argument("--values", nargs="+", metavar="V",
+                   help="the grid's values, each a JSON value (10, 2.5, [1, 2]) or a word")
     t.add_argument("--optimize", action="store_true",
-                   help="a seeded Optuna (TPE) search over the gains the controller declares")
-    t.add_argument("--trials", type=int, help="--optimize: total budget of trials (default 16)")
-    t.add_argument("--seed", type=int, help="--optimize: sampler seed (default 0)")
-    t.add_argument("--metric", help="--optimize: metric minimised (default J_e)")
+                   help="a seeded Optuna (TPE) search over the gains the controller declares "
+                        "tunable, stored in DIR/tuning/ and resumed there")
+    t.add_argument("--trials", type=int, metavar="N",
+                   help=f"--optimize: total budget of trials (default: {DEFAULT_TRIALS})")
+    t.add_argument("--seed", type=int, metavar="S",
+                   help=f"--optimize: sampler seed (default: {DEFAULT_SEED})")
+    t.add_argument("--metric", metavar="NAME",
+                   help=f"--optimize: the metric minimised (default: {DEFAULT_METRIC})")
     t.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    t.add_argument("--jobs", type=_positive_int, default=1)
-    t.add_argument("--quiet", action="store_true")
-    t.add_argument("--out", default="results", help="results folder (runs are cached there)")
+    jobs(t)
+    quiet(t)
+    t.add_argument("--out", default="results", metavar="DIR",
+                   help="results folder; the runs are cached there (default: results)")
     with_cfg(t)
-    mc = sub.add_parser("mc", help="a Monte Carlo study: paired episodes under perturbations")
-    # every study option may come from the [mc] table of --config instead (flags win)
-    mc.add_argument("scenario", nargs="?", help="a registered scenario (or [mc] scenario)")
-    mc.add_argument("--controller", action="append",
-                    help="a controller (repeatable; all run on the same draws; as "
-                         "`run --controller`)")
-    mc.add_argument("--episodes", type=_positive_int)
-    mc.add_argument("--seed", type=int, help="study seed (default 0)")
+
+    mc = sub.add_parser("mc", help="a Monte Carlo study: paired episodes under perturbations",
+                        description="Episodes with random perturbations, every controller on "
+                                    "the same draws; each option may also come from the [mc] "
+                                    "table of --config (flags win).")
+    mc.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                    help="a registered scenario (or [mc] scenario of --config)")
+    mc.add_argument("--controller", action="append", metavar="NAME",
+                    help="a controller (repeatable; all run on the same draws; as run "
+                         "--controller)")
+    mc.add_argument("--episodes", type=_positive_int, metavar="N",
+                    help="episodes of the study, 0 ... N-1 (or [mc] episodes)")
+    mc.add_argument("--seed", type=int, metavar="S",
+                    help="study seed; episode i draws from (seed, i) alone (default: 0)")
     mc.add_argument("--perturb", action="append", metavar="KEY=DIST",
-                    help="uniform:X | normal:S | abs-uniform:LO:HI | choice:[...] (repeatable)")
+                    help="a perturbed key, DIST one of uniform:X (relative ±X), normal:S "
+                         "(relative σ), abs-uniform:LO:HI (absolute), choice:[a,b] "
+                         "(repeatable; default: none)")
     mc.add_argument("--scheduler", metavar="SPEC",
-                    help="processes (default) | serial | dask-local | tcp://HOST:PORT")
-    mc.add_argument("--jobs", type=_positive_int, help="local workers (default 1)")
-    mc.add_argument("--out", metavar="DIR")
+                    help="where episodes run: processes | serial | dask-local | "
+                         "tcp://HOST:PORT (default: processes; docs/cluster.md)")
+    mc.add_argument("--jobs", type=_positive_int, metavar="N",
+                    help="local workers (default: 1)")
+    mc.add_argument("--out", metavar="DIR",
+                    help="the study's folder (or [mc] out); a rerun computes only the "
+                         "missing episodes")
     mc.add_argument("--json", action="store_true", help="print summary.json")
     with_cfg(mc)
-    pf = sub.add_parser("perf", help="harness vs bare MuJoCo + Pinocchio floor")
-    pf.add_argument("--repeat", type=int, default=5)
-    v = sub.add_parser("video", help="render an MP4 off-screen (EGL)")
-    v.add_argument("scenario")
-    v.add_argument("--controller", required=True, help=CONTROLLER_HELP)
-    v.add_argument("--compare", help="a second controller, side by side (as --controller)")
-    v.add_argument("--out", metavar="FILE.mp4")
-    v.add_argument("--width", type=int, default=640)
-    v.add_argument("--height", type=int, default=480)
-    v.add_argument("--shadows", action="store_true")
-    v.add_argument("--fps", type=int, default=30)
-    v.add_argument("--quiet", action="store_true")
+
+    pf = sub.add_parser("perf", help="harness vs bare MuJoCo + Pinocchio floor",
+                        description="Time episodes of the harness against a bare MuJoCo + "
+                                    "Pinocchio loop of the same work.")
+    pf.add_argument("--repeat", type=int, default=5, metavar="N",
+                    help="timings of each episode; the best counts (default: 5)")
+
+    v = sub.add_parser("video", help="render an MP4 off-screen (EGL)",
+                       description="Render a run of a scenario to an MP4 (headless, EGL).")
+    v.add_argument("scenario", metavar="SCENARIO",
+                   help="a registered scenario (python -m bench list)")
+    v.add_argument("--controller", required=True, metavar="NAME", help=CONTROLLER_HELP)
+    v.add_argument("--compare", metavar="NAME",
+                   help="a second controller, side by side (as --controller)")
+    v.add_argument("--out", metavar="FILE.mp4",
+                   help="output file (default: results/videos/SCENARIO__CONTROLLER.mp4)")
+    v.add_argument("--width", type=int, default=640, metavar="PX",
+                   help="frame width [pixels] (default: 640)")
+    v.add_argument("--height", type=int, default=480, metavar="PX",
+                   help="frame height [pixels] (default: 480)")
+    v.add_argument("--shadows", action="store_true", help="draw shadows (default: off)")
+    v.add_argument("--fps", type=int, default=30, metavar="N",
+                   help="frames per second of the video [1/s] (default: 30)")
+    quiet(v)
     with_cfg(v)
-    s = sub.add_parser("show", help="plot one stored run (.npz)")
-    s.add_argument("run")
-    s.add_argument("--out", metavar="FILE.png")
-    cp = sub.add_parser("compare", help="overlay two stored runs")
-    cp.add_argument("run")
-    cp.add_argument("other")
-    cp.add_argument("--out", metavar="FILE.png")
+
+    s = sub.add_parser("show", help="plot one stored run (.npz)",
+                       description="Plot the errors and estimates of a stored run to a PNG.")
+    s.add_argument("run", metavar="RUN.npz",
+                   help="a stored run (run --save, or results/runs/ of suite)")
+    s.add_argument("--out", metavar="FILE.png",
+                   help="output file (default: RUN_show.png beside the run)")
+    cp = sub.add_parser("compare", help="overlay two stored runs of one robot",
+                        description="Overlay the errors and estimates of two stored runs of one "
+                                    "robot: one colour per run, one legend.")
+    cp.add_argument("run", metavar="A.npz", help="the first stored run")
+    cp.add_argument("other", metavar="B.npz", help="the second stored run (the same robot)")
+    cp.add_argument("--out", metavar="FILE.png",
+                    help="output file (default: A_show.png beside the first run)")
     return p
 
 

@@ -25,8 +25,12 @@ def _robot_file_entry(path: Any) -> dict[str, Any]:
     return {"robot_file": str(Path(path).parent / rf)}
 
 
-def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
-    """The ``--config`` file's keys, then the ``--set`` overrides (both checked)."""
+def override_layers(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The ``--config`` file's keys and the ``--set`` overrides, apart (both checked).
+
+    Raises:
+        ConfigError: an unreadable or invalid file, a bad ``--set``.
+    """
     import tomllib
 
     from bench.errors import ConfigError
@@ -44,5 +48,10 @@ def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
             raise ConfigError(f"--config: {path} is not UTF-8 text (TOML)") from None
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"--config: {path} is not valid TOML: {exc}") from None
-    cfg.update(parse_sets(getattr(args, "set", None) or []))
-    return cfg
+    return cfg, parse_sets(getattr(args, "set", None) or [])
+
+
+def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``--config`` file's keys, then the ``--set`` overrides (both checked)."""
+    cfg, sets = override_layers(args)
+    return {**cfg, **sets}

@@ -84,6 +84,59 @@ def _robot(data: dict[str, Any]) -> str:
     return str(data["config"].get("robot", "an unknown robot"))
 
 
+def run_labels(files: list[str], controllers: list[str]) -> list[str]:
+    """A distinct legend label per run: ``controller (file stem)``, the path when stems repeat."""
+    labels = [f"{c} ({Path(f).stem})" for f, c in zip(files, controllers, strict=True)]
+    if len(set(labels)) < len(labels):
+        labels = [f"{c} ({f})" for f, c in zip(files, controllers, strict=True)]
+    return labels
+
+
+def one_legend(fig: Any, axes: list[Any], labels: list[str], by_controller: bool) -> None:
+    """Give each run one colour in every panel and replace the panels' legends by one legend
+    of the figure.
+
+    With ``by_controller`` (runs of different controllers) each run keeps its controller's
+    colour (as in the report's figures), else the runs take matplotlib's colour cycle in order (C0, C1,
+    ...), which are far apart.
+
+    A line belongs to the run whose label starts its own (a curve equal to an earlier one is
+    labelled ``"<label> (= <other>)"``); other lines (the true value) keep their style.
+    """
+    import matplotlib.pyplot as plt
+
+    def owner(line: Any) -> int | None:
+        text = str(line.get_label())
+        hits = [j for j, lb in enumerate(labels) if text == lb or text.startswith(lb + " (= ")]
+        return hits[0] if hits else None
+
+    first: dict[int, Any] = {}
+    for ax in axes:
+        for line in ax.get_lines():
+            j = owner(line)
+            if j is not None and j not in first:
+                first[j] = line
+    own = [first[j].get_color() if j in first else None for j in range(len(labels))]
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = own if by_controller and len(set(own)) == len(own) and None not in own else \
+        [cycle[j % len(cycle)] for j in range(len(labels))]
+    extra: dict[str, Any] = {}
+    for ax in axes:
+        for line in ax.get_lines():
+            j = owner(line)
+            if j is not None:
+                line.set_color(colours[j])
+            elif not str(line.get_label()).startswith("_"):
+                extra.setdefault(str(line.get_label()), line)
+        legend = ax.get_legend()
+        if legend is not None:
+            legend.remove()
+    handles = [first[j] for j in sorted(first)] + list(extra.values())
+    names = [labels[j] for j in sorted(first)] + list(extra)
+    fig.legend(handles, names, loc="upper center", ncol=min(len(names), 3), frameon=False)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.35 / fig.get_figheight()))
+
+
 def show_command(args: Any) -> int:
     """``python -m bench show RUN`` / ``compare A B``: plot stored runs to a PNG.
 
@@ -112,13 +165,16 @@ def show_command(args: Any) -> int:
                             f"{', '.join(map(str, d['coords']))}")
     nq = len(first["coords"])
     npar = max(d["theta"].shape[1] for d in datas)
+    labels = run_labels(files, [str(d["controller"]) for d in datas])
     fig, axes = column_figure(nq + npar)
     for k in range(nq):
-        plot_quantity([(d, Line(f, f"{d['controller']} ({Path(f).stem})")) for d, f in
-                       zip(datas, files, strict=True)], f"error:{k}", ax=axes[k])
+        plot_quantity([(d, Line(f, lb)) for d, f, lb in zip(datas, files, labels, strict=True)],
+                      f"error:{k}", ax=axes[k])
     for k in range(npar):  # a run with fewer estimates (no friction columns) is left out
-        plot_quantity([(d, Line(f, d["controller"])) for d, f in zip(datas, files, strict=True)
+        plot_quantity([(d, Line(f, lb)) for d, f, lb in zip(datas, files, labels, strict=True)
                        if k < d["theta"].shape[1]], f"theta:{k}", ax=axes[nq + k])
+    ctrls = [str(d["controller"]) for d in datas]
+    one_legend(fig, list(axes), labels, by_controller=len(set(ctrls)) == len(ctrls))
     save_figure(fig, out)
     print(out)
     return 0

@@ -2,15 +2,18 @@
 ``python -m bench tune SCENARIO --controller NAME --optimize [--trials N] [--seed S]
 [--metric M]``.
 
-The grid prints the J_e table of appendix G (:func:`bench.studies.tuning.tune_table`) and
-marks the minimum. ``--optimize`` runs (or resumes) a seeded Optuna study over the gains the
-controller declares tunable (:mod:`bench.studies.optimize`), stored in
+The grid prints the J_e table of appendix G (:func:`bench.studies.tuning.tune_table`) with
+named columns (the key's value, J_e in the squared units of the robot's coordinates, the RMS
+error of each coordinate) and marks the minimum; a key the run does not read is refused.
+``--optimize`` runs (or resumes) a seeded Optuna study over the gains the controller declares
+tunable (:mod:`bench.studies.optimize`), stored in
 ``--out/tuning/<scenario>/<controller>.db``. The runs are cached in the results folder
 ``--out`` like the benchmark's; ``--json`` prints the result as one strict JSON object.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from bench.cli.options import config_overrides
@@ -42,6 +45,71 @@ def tune_command(args: Any) -> int:
     return _grid(args)
 
 
+def squared_unit(units: Sequence[str]) -> str:
+    """The unit of J_e, a sum of squared errors of coordinates in ``units``: ``m²`` for
+    metres only, ``m² + rad²`` for a mixed-unit robot (the RT robot's r [m] and φ [rad]),
+    ``1`` for dimensionless coordinates."""
+
+    def square(u: str) -> str:
+        u = u.strip()
+        if u in ("", "1", "-"):
+            return "1"
+        return f"({u})²" if any(c in u for c in " /·*^") else f"{u}²"
+
+    squares = list(dict.fromkeys(square(u) for u in units))
+    return " + ".join(squares) if squares else "1"
+
+
+def check_param(key: str, cfg: Mapping[str, Any], scenario: str, controller: str) -> None:
+    """Refuse a grid key the run does not read (every value would give the same run).
+
+    Raises:
+        ConfigError: naming the keys the controller, the robot and the sensing chain read.
+    """
+    from bench.cli.config_view import named
+    from bench.errors import ConfigError
+    from bench.experiments.config import RUN
+
+    if key in RUN or named([key], cfg, [controller]):
+        return
+    sections: dict[str, list[str]] = {}
+    for k in cfg:
+        if "." in k and not k.startswith("plant."):
+            owner, sub = k.split(".", 1)
+            sections.setdefault(owner, []).append(sub)
+    reads = "; ".join(f"{owner}: {', '.join(subs)}" for owner, subs in sections.items())
+    raise ConfigError(f"--param {key}: the run of {scenario} with {controller} does not read "
+                      f"it, so every value would give the same run; it reads {reads} "
+                      f"(and the run-level keys: python -m bench config {scenario} "
+                      f"--controller {controller})")
+
+
+def grid_table(res: Mapping[str, Any]) -> str:
+    """The grid as a table: value, J_e [unit], the RMS error of each coordinate [unit]."""
+    from tabulate import tabulate
+
+    from bench.studies.tuning import JE_FROM_S
+
+    coords, units = res.get("coords") or [], res.get("units") or []
+    rms_heads = [f"RMS {c} [{u}]" for c, u in zip(coords, units, strict=False)]
+    rows = []
+    for t in res["rows"]:
+        if t["diverged"]:
+            je = "diverged"
+        elif t["J_e"] is None:
+            je = "undefined"
+        else:
+            je = f"{t['J_e']:.4g}"
+        rms = ["" if x is None else f"{x:.3g}" for x in t["rms_error"]]
+        rms += [""] * (len(rms_heads) - len(rms))
+        mark = "<- best" if t["value"] == res["best"] else ""
+        rows.append([str(t["value"]), je, *rms, mark])
+    heads = [res["key"], f"J_e [{res.get('J_e_unit', '?')}]", *rms_heads, ""]
+    title = (f"tune {res['scenario']} / {res['controller']}: {res['key']} "
+             f"(J_e = Σ eᵀe over the samples at t ≥ {JE_FROM_S:g} s, App. G)")
+    return title + "\n" + tabulate(rows, heads, tablefmt="simple", disable_numparse=True)
+
+
 def _grid(args: Any) -> int:
     import controllers
     from bench.errors import ConfigError
@@ -50,12 +118,13 @@ def _grid(args: Any) -> int:
     from bench.paths import output_dir
     from bench.pipeline import job_runner
     from bench.results import dumps_strict
-    from bench.studies.tuning import JE_FROM_S, format_tune, je_defined, tune_table
+    from bench.studies.tuning import JE_FROM_S, je_defined, tune_table
 
     sc = get_scenario(args.scenario)
     controllers.get(args.controller)
     spec_of(args.param)  # an unknown key: UnknownNameError naming the valid ones
     overrides = config_overrides(args)
+    check_param(args.param, sc.effective(overrides, args.controller), sc.name, args.controller)
     values = [parse_value(v) for v in args.values]
     for v in values:
         cfg = sc.effective({**overrides, args.param: v}, args.controller)
@@ -67,9 +136,20 @@ def _grid(args: Any) -> int:
                 f"but the episode (duration={cfg['duration']:g} s) ends at t = {last:g} s; "
                 f"set a longer duration, e.g. --set duration={JE_FROM_S + 1:g}")
     folder = output_dir(getattr(args, "out", "results"), "--out")
-    res = tune_table(args.scenario, args.controller, args.param, values,
-                     job_runner(folder, args.jobs, args.quiet), overrides)
-    print(dumps_strict(res) if args.json else format_tune(res))
+    runner = job_runner(folder, args.jobs, args.quiet)
+    seen: list[dict[str, Any]] = []
+
+    def keep(jobs: Any) -> list[dict[str, Any]]:  # the rows name the coordinates and units
+        rows = runner(jobs)
+        seen.extend(rows)
+        return rows
+
+    res = tune_table(args.scenario, args.controller, args.param, values, keep, overrides)
+    if seen:  # J_e sums the controlled axes: the first len(u) report coordinates
+        n = len(seen[0].get("rms_effort") or seen[0]["units"])
+        res["coords"], res["units"] = list(seen[0]["coords"]), list(seen[0]["units"])
+        res["J_e_unit"] = squared_unit(res["units"][:n])
+    print(dumps_strict(res) if args.json else grid_table(res))
     return 0
 
 
