@@ -1021,3 +1021,83 @@ def test_unchecked_without_a_reason_is_refused():
         C.validate_unchecked([{"id": "C8", "source": "s", "words": "w"}])
     with pytest.raises(ConfigError, match="reason"):
         C.validate_unchecked([{"id": "C8", "source": "s", "words": "w", "reason": " "}])
+
+
+# =================================================================================================
+# second readings: every check of a claim repeated on the other reading of the seed
+# =================================================================================================
+def _swap(obj: Any, names: dict[str, str]) -> Any:
+    """A check with its run tables' scenarios (and sweeps) renamed."""
+    if isinstance(obj, dict):
+        out = {k: _swap(v, names) for k, v in obj.items() if k != "text"}
+        for k in ("scenario", "sweep"):
+            if k in out:
+                out[k] = names.get(out[k], out[k])
+        return out
+    return obj
+
+
+def _readings(cid: str, names: dict[str, str]) -> tuple[list[dict], list[dict]]:
+    """(checks on the first reading, checks on the second) of claim ``cid``; the second are
+    the checks naming a renamed run."""
+    (cl,) = [c for c in C.load_claims() if c["id"] == cid]
+    new = set(names.values())
+
+    def on_new(ch: dict) -> bool:
+        return any(isinstance(v, dict) and (v.get("scenario") in new or v.get("sweep") in new)
+                   for v in ch.values())
+
+    first = [ch for ch in cl["checks"] if not on_new(ch)]
+    second = [ch for ch in cl["checks"] if on_new(ch)]
+    return first, second
+
+
+@pytest.mark.parametrize(("cid", "names", "n"), [
+    # App. B.1's θ̂0 = [1, 1, 1]ᵀ: every check of C1 again
+    ("C1", {"rt-equivalent": "rt-equivalent-b1"}, 11),
+    # the circle reading of §4.2 (errata E5): the spring's bias against the rigid circle
+    ("C20", {"xy-sim": "xy-sim-circle", "xy-sim-rigid": "xy-sim-rigid-circle"}, 5),
+    ("C17", {"E1-lambda": "E1-lambda-circle"}, 1),
+])
+def test_second_reading_repeats_every_check(cid, names, n):
+    """The second reading applies the same rules (phrase, kind, metric, op, threshold) to the
+    other reading's runs: the first reading's checks mapped onto it are exactly its checks."""
+    first, second = _readings(cid, names)
+    assert len(second) == n and len(first) == n
+    assert sorted(map(repr, (_swap(ch, names) for ch in first))) == \
+        sorted(map(repr, (_swap(ch, {}) for ch in second)))
+
+
+def test_c4_bias_rule_on_both_paths():
+    """C4's V10 checks (the spring's bias: flexible against rigid) on the diagonal and on the
+    circle, for both controllers; its y-error and fluctuation checks were there already."""
+    names = {"xy-sim": "xy-sim-circle", "xy-sim-rigid": "xy-sim-rigid-circle"}
+    first, second = _readings("C4", names)
+    v10 = [ch for ch in first if ch["phrase"] == "V10"]
+    assert len(v10) == 6
+    mapped = sorted(repr(_swap(ch, names)) for ch in v10)
+    assert mapped == sorted(repr(_swap(ch, {})) for ch in second if ch["phrase"] == "V10")
+    runs = {ch.get("run", ch.get("a"))["scenario"] for ch in second if ch["phrase"] == "V10"}
+    assert runs == {"xy-sim-circle", "xy-sim-rigid-circle"}
+
+
+def test_c13_is_checked_as_c3_and_c12_on_the_b3_start():
+    """C13 (App. B.3, 50 % friction compensation) left [[unchecked]]: its checks are C3's (V1)
+    and C12's (V24) with the friction run replaced by B3-friction's point."""
+    t = C.load_table()
+    assert "C13" not in {u["id"] for u in t["unchecked"]}
+    by = {c["id"]: c for c in t["claim"]}
+    b3 = {"sweep": "B3-friction", "value": [0.0, 0.0, 0.0, 0.5, 0.5]}
+
+    def as_b3(ch: dict) -> str:
+        out = _swap(ch, {})
+        for k in ("a",):
+            if out[k].get("scenario") == "rt-motor-friction":
+                out[k] = {**b3, "controller": out[k]["controller"]}
+        return repr(out)
+
+    assert sorted(as_b3(ch) for ch in [*by["C3"]["checks"], *by["C12"]["checks"]]) == \
+        sorted(repr(_swap(ch, {})) for ch in by["C13"]["checks"])
+    for ch in by["C13"]["checks"]:
+        assert C.run_id(ch["a"]) == SWEEPS["B3-friction"].run_id(
+            SWEEPS["B3-friction"].values[0], ch["a"]["controller"])

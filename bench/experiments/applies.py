@@ -8,7 +8,10 @@ default) must change the run:
 - ``beta`` needs ``omega0`` (it is the damping of the §5.3 design from ω0);
 - ``kalman.q`` and ``kalman.r`` need ``kalman.gain = "dare"``;
 - ``seed`` needs encoders (an observer other than ``ideal``: it seeds their noise);
-- ``theta0_fraction`` needs an adaptive law, ``ct_theta_fraction`` the computed torque;
+- ``theta0_fraction`` and ``theta0`` need an adaptive law, ``ct_theta_fraction`` the
+  computed torque; ``theta0`` (absolute initial estimates, e.g. App. B.1's θ̂0 = [1, 1, 1]ᵀ)
+  replaces ``theta0_fraction`` × nominal θ, so a ``theta0_fraction`` the user sets beside it
+  does nothing;
 - ``acceleration`` needs a law that uses :math:`\\ddot q`; ``acceleration = "observer"``
   needs an observer, whoever set it.
 
@@ -51,11 +54,16 @@ def check_rules(cfg: Mapping[str, Any], explicit: Iterable[str], controllers: li
     if "seed" in explicit and not _is_default(cfg, "seed") and cfg["observer"] == "ideal":
         raise ConfigError("seed does nothing with observer=ideal: it seeds the encoder noise "
                           "(observer=kalman or filtered_difference)")
+    if ("theta0_fraction" in explicit and not _is_default(cfg, "theta0_fraction")
+            and cfg.get("theta0") is not None):
+        raise ConfigError("theta0_fraction does nothing when theta0 is set: theta0 gives the "
+                          "initial estimates θ̂(0) absolutely; set one or the other")
     if len(controllers) != 1:
         return
     (name,) = controllers
     cls = ctrl_registry.get(name)
     needs = {"theta0_fraction": (cls.adaptive, "adaptive controllers"),
+             "theta0": (cls.adaptive, "adaptive controllers"),
              "ct_theta_fraction": (name == "computed_torque", "computed_torque"),
              "acceleration": (cls.needs_acceleration, "controllers that use q̈ ("
                               + ", ".join(n for n, c in ctrl_registry.CONTROLLERS.items()

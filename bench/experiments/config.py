@@ -54,8 +54,11 @@ RUN: dict[str, Spec] = {
                          choices=("engine", "observer", "none")),
     "input_delay": Spec("int", 0, "samples", "control samples between sampling and applying u",
                         0, 10),
-    "theta0_fraction": Spec("float", 0.0, doc="initial estimates / nominal values", lo=0.0,
-                            hi=10.0),
+    "theta0_fraction": Spec("float", 0.0, doc="initial estimates / nominal values (a number, "
+                            "or one per parameter)", lo=0.0, hi=10.0, shape="param"),
+    "theta0": Spec("float", None, "model units", "initial estimates θ̂(0), absolute, one per "
+                   "parameter in the report's order (None: theta0_fraction × nominal θ)",
+                   lo=-1e6, hi=1e6, shape="param"),
     "ct_theta_fraction": Spec("float", 1.0, doc="computed_torque's fixed θ̂ / nominal θ",
                               lo=0.0, hi=10.0),
     "adapt": Spec("bool", True, doc="adaptation on"),

@@ -114,8 +114,11 @@ def make_controller(name: str, cfg: RunConfig, robot: Robot | None = None) -> Co
         cfg = narrow(cfg, name)
     robot = make_robot(cfg) if robot is None else robot
     model = robot.model()
-    frac = cfg["ct_theta_fraction"] if not cls.adaptive else cfg["theta0_fraction"]
-    theta0 = frac * robot.theta_nominal()
+    if cls.adaptive and cfg.get("theta0") is not None:  # absolute (App. B.1's [1, 1, 1]ᵀ)
+        theta0 = np.broadcast_to(np.asarray(cfg["theta0"], dtype=float), (model.p,)).copy()
+    else:  # a fraction of the nominal θ, one number or one per parameter (App. B.3)
+        frac = cfg["ct_theta_fraction"] if not cls.adaptive else cfg["theta0_fraction"]
+        theta0 = np.asarray(frac, dtype=float) * robot.theta_nominal()
     ref = origin(name)
     if ref is None:
         params = make_params(cls, cfg.section(name), robot.H0())

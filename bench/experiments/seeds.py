@@ -26,6 +26,13 @@ scenario("rt-motor-friction", "91.044 §3.4.3", ("3.16", "3.17", "3.18", "3.19",
                                                 "3.21", "3.22"),
          "RT robot with motor dynamics and Coulomb + viscous friction, λ = 10, 0 % estimates",
          chapter="3", **_RT, variant="motor_friction", **{"lambda": 10.0})
+# App. B.1 prints the initial estimates of its λ figures (B.1-B.5) as θ̂0 = [1, 1, 1]ᵀ, absolute
+# values, where the project starts §3.4.1 at 0 % (docs/claims_inventory.md D5): the second
+# reading of claim C1.
+scenario("rt-equivalent-b1", "91.044 §3.4.1, App. B.1 (θ̂0 = [1, 1, 1]ᵀ)", (),
+         "rt-equivalent from App. B.1's absolute initial estimates θ̂0 = [1, 1, 1]ᵀ",
+         chapter="3", **_RT, variant="equivalent", theta0=[1.0, 1.0, 1.0],
+         **{"lambda": 25.0})
 scenario("rt-equivalent-8ms", "91.044 §3.4.1 at T_s = 8 ms", (),
          "rt-equivalent sampled at the harness default 8 ms (not in the report)",
          chapter="3", **{**_RT, "control_period": 0.008}, variant="equivalent", **{"lambda": 25.0})
@@ -51,8 +58,11 @@ sweep("B2-lambda", "rt-motor", "lambda", (10.0, 25.0, 50.0), ("kelly",),
       ("B.16", "B.17", "B.18", "B.19", "B.20"), theta0_fraction=0.0)
 sweep("B2-theta0", "rt-motor", "theta0_fraction", (0.0, 1.0), REPORT_PAIR,
       ("B.21", "B.22", "B.23", "B.24", "B.25"))
-sweep("B3-friction", "rt-motor-friction", "theta0_fraction", (0.0,), REPORT_PAIR,
-      ("B.26", "B.27", "B.28", "B.29", "B.30", "B.31", "B.32"))
+# §3.4.3: "In appendix B.3 simulations are shown with 50 % friction compensation": the friction
+# estimates θ̂4, θ̂5 start at 50 % of their true values, θ̂1-θ̂3 at 0 % as in §3.4.3 (the
+# reading of docs/claims_inventory.md C13; the seed does not say "all at 50 %").
+sweep("B3-friction", "rt-motor-friction", "theta0_fraction", ((0.0, 0.0, 0.0, 0.5, 0.5),),
+      REPORT_PAIR, ("B.26", "B.27", "B.28", "B.29", "B.30", "B.31", "B.32"))
 
 # --- chapter 4: XY-table simulations (§4.2, App. E) ---------------------------------------
 # Continuous-time simulations in the report: sampled at 1 ms here. Feedback on the weighted
@@ -64,13 +74,22 @@ _XY4 = {"robot": "xy_table", "duration": 4.0, "control_period": 0.001, "units": 
 scenario("xy-sim", "91.044 §4.3", ("4.3", "4.4", "4.5", "4.6", "4.7", "4.8"),
          "flexible XY-table, rigid controller model, §4.2 path as printed (a diagonal)",
          chapter="4", **_XY4, variant="flexible", trajectory="xy_diagonal_4")
-scenario("xy-sim-circle", "91.044 §4.3 (errata E5)", (),
+# Which path Figs. 4.3-4.8 show cannot be decided (errata E5): every statement of §4.4 is
+# checked on both readings; the circle's figures are ours, numbered 4.3c-4.8c.
+scenario("xy-sim-circle", "91.044 §4.3 (errata E5)", ("4.3c", "4.4c", "4.5c", "4.6c", "4.7c",
+                                                     "4.8c"),
          "xy-sim on the circle §4.2 meant (π/2 phase)",
          chapter="4", **_XY4, variant="flexible", trajectory="xy_circle_4")
 scenario("xy-sim-rigid", "91.044 §4.3, rigid table", (),
          "rigid XY-table (screws on), §4.2 path as printed",
          chapter="4", **_XY4, variant="rigid", trajectory="xy_diagonal_4")
+scenario("xy-sim-rigid-circle", "91.044 §4.3, rigid table (errata E5)", (),
+         "rigid XY-table (screws on) on the circle §4.2 meant: the reference of the spring's "
+         "effect (claims C4, C20) on the circle reading",
+         chapter="4", **_XY4, variant="rigid", trajectory="xy_circle_4")
 sweep("E1-lambda", "xy-sim", "lambda", (5.0, 10.0, 25.0), ("kelly",), ("E.1", "E.2"))
+# App. E's λ choice on the circle reading (errata E5; claim C17), without figures of its own
+sweep("E1-lambda-circle", "xy-sim-circle", "lambda", (5.0, 10.0, 25.0), ("kelly",), ())
 
 # --- chapter 5: XY-table "experiments" (§5.4, App. G, H) ----------------------------------
 # 8 ms sampling, motor encoders only (2000 counts/rev: a 500-line encoder read in quadrature,
