@@ -33,6 +33,16 @@ def desired_world_path(plant: Any, ref_q: Any, site: str = "ee", n_points: int =
     return np.array(pts)
 
 
+def desired_world_track(plant: Any, ref_q: Any, site: str = "ee") -> Any:
+    """World positions of the traced site at every desired sample (T × 3) [m].
+
+    The error inset compares the actual site with this point at the same sample, so it is
+    computed at every sample of the episode (no decimation: a shift of one sample along a
+    path at 0.25 m/s would be an error of 0.25 mm at 1 ms).
+    """
+    return desired_world_path(plant, ref_q, site, n_points=len(ref_q))
+
+
 def check_frame(width: int, height: int, fps: int) -> None:
     """Refuse a frame size or rate the renderer cannot (or should not) produce.
 
@@ -69,32 +79,36 @@ def video_command(args: Any) -> int:
                       (".mp4",))
     check_egl()
 
-    from tqdm import tqdm
-
     from bench.experiments.episode import make_robot, run_episode
+    from bench.progress import progress
+    from bench.reporting.style import display_name
     from bench.reporting.video import render_episode, render_side_by_side
 
     eps = [run_episode(cfg, c) for cfg, c in zip(cfgs, names, strict=True)]
     robot = make_robot(cfgs[0])  # the run's resolved configuration (eps[0].config)
     plant = robot.plant()
     path = desired_world_path(plant, eps[0].ref_q, robot.ee_site)
-    bar = tqdm(desc=f"video {Path(out).name}", unit="frame",
-               disable=True if args.quiet else None)
+    longest = max(eps, key=lambda ep: len(ep.t))  # a diverged run ends early
+    track = (longest.t, desired_world_track(plant, longest.ref_q, robot.ee_site))
+    labels = [display_name(c) for c in names]
+    bars: list[Any] = []  # the bar is made at the first frame, when the count is known
 
-    def progress(i: int, total: int) -> None:
-        bar.total = total
-        bar.n = i
-        bar.refresh()
+    def on_frame(i: int, total: int) -> None:
+        if not bars:
+            bars.append(progress(total, f"video {Path(out).name}", unit="frame", quiet=args.quiet))
+        bars[0].update(i - bars[0].n)
 
     common = dict(camera=robot.camera, width=args.width, height=args.height,
-                  shadows=args.shadows, fps=args.fps, desired_path=path, progress=progress)
+                  shadows=args.shadows, fps=args.fps, desired_path=path, desired_track=track,
+                  progress=on_frame)
     try:
         if len(eps) == 1:
-            render_episode(plant.model, eps[0].qpos, eps[0].t, out, label=names[0], **common)
+            render_episode(plant.model, eps[0].qpos, eps[0].t, out, label=labels[0], **common)
         else:
             render_side_by_side(plant.model, eps[0].qpos, eps[1].qpos, eps[0].t, out,
-                                labels=(names[0], names[1]), times_right=eps[1].t, **common)
+                                labels=(labels[0], labels[1]), times_right=eps[1].t, **common)
     finally:
-        bar.close()
+        for bar in bars:
+            bar.close()
     print(out)
     return 0

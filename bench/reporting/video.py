@@ -3,7 +3,10 @@
 The renderer is independent of the rest of the harness: it takes a model and a recorded joint
 trajectory and writes an H.264 MP4 (yuv420p) showing the scene from a fixed camera of the scene
 file, the desired path as a polyline in the scene, the actual path of a site as a trace, and the
-time and controller name burned into the image.
+time and controller name burned into the image. Given the desired position over time
+(``desired_track``), each panel also gets a magnified error inset with a scale bar in mm
+(:mod:`bench.reporting.video_inset`): the XY-table's millimetre errors are below a pixel in
+the scene.
 
 MuJoCo chooses its OpenGL backend when it is imported (``MUJOCO_GL``). A command that renders
 must therefore call :func:`ensure_egl` before anything imports ``mujoco``, then :func:`check_egl`
@@ -39,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bench.errors import ConfigError, OutOfRangeError, RenderError, UnknownNameError
+from bench.reporting import video_inset as inset_mod
 
 if TYPE_CHECKING:
     import mujoco
@@ -79,6 +83,7 @@ TRACE_RGBA = (1.00, 0.45, 0.05, 1.0)
 # the frame time. 1 % of the extent gives ~220 segments per circle, smooth at 640 x 480.
 _MAX_PATH_SEGMENTS = 300
 _MAX_TRACE_SEGMENTS = 500
+_MAX_TRAIL_SEGMENTS = 1500  # error trail of the inset (Pillow draws it, not MuJoCo)
 _MAX_TRACE_SAMPLES = 4000  # site positions computed per episode (uniform in sample index)
 _SEGMENT_TOL = 1e-2  # minimum polyline segment length, relative to the path's extent [-]
 _TRACE_LIFT = 3e-3  # fraction of the distance to the camera the trace is drawn nearer [-]
@@ -278,22 +283,28 @@ def _add_polyline(
 # Text overlay
 
 
+def _font(size: int) -> Any:
+    """Matplotlib's DejaVu Sans at ``size`` px for Pillow (else Pillow's own font)."""
+    from PIL import ImageFont
+
+    try:
+        import matplotlib
+
+        font_file = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
+        return ImageFont.truetype(str(font_file), size)
+    except Exception:  # matplotlib or its font missing: Pillow's own font
+        return ImageFont.load_default(size)
+
+
 class _Overlay:
     """Burns text (label, time, legend) into RGB frames with Pillow (a dependency of imageio)."""
 
     def __init__(self, height: int) -> None:
-        from PIL import ImageFont
-
         self.size = max(9, round(0.042 * height))
         self.pad = max(2, self.size // 4)
-        self.font: Any
-        try:
-            import matplotlib
-
-            font_file = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
-            self.font = ImageFont.truetype(str(font_file), self.size)
-        except Exception:  # matplotlib or its font missing: Pillow's own font
-            self.font = ImageFont.load_default(self.size)
+        self.font: Any = _font(self.size)
+        #: height a text row (label, time, legend) takes from the frame edge [px]
+        self.row = self.size + 5 * self.pad
 
     def apply(
         self,
@@ -301,6 +312,7 @@ class _Overlay:
         label: str,
         time_s: float,
         legend: Sequence[tuple[str, tuple[float, float, float, float]]],
+        extra: Callable[[Any], None] | None = None,
     ) -> NDArray[np.uint8]:
         """Draw the overlays.
 
@@ -309,6 +321,7 @@ class _Overlay:
             label: Top-left text (controller name); skipped if empty.
             time_s: Time shown top-right [s].
             legend: Bottom-left entries ``(text, rgba)`` (rgba in 0..1).
+            extra: Draws more into the ``PIL.Image`` first (the error inset), or ``None``.
 
         Returns:
             A new RGB image with the text burned in, shape (H, W, 3).
@@ -316,6 +329,8 @@ class _Overlay:
         from PIL import Image, ImageDraw
 
         img = Image.fromarray(frame)
+        if extra is not None:
+            extra(img)
         draw = ImageDraw.Draw(img, "RGBA")
         h, w = frame.shape[:2]
         p = self.pad
@@ -501,6 +516,9 @@ class _Episode:
     label: str
     trace: NDArray[np.float64] | None = None  # (K, 3) site positions [m]
     trace_idx: NDArray[np.intp] | None = None  # (K,) sample index of each trace point
+    desired: NDArray[np.float64] | None = None  # (T, 3) desired site position per sample [m]
+    trail: NDArray[np.float64] | None = None  # (K2, 2) error trace in the inset [px]
+    trail_idx: NDArray[np.intp] | None = None  # (K2,) sample index of each trail point
 
 
 def _episode(
@@ -563,6 +581,108 @@ def _check_size(width: int, height: int) -> None:
             raise OutOfRangeError(key, value, "an even integer >= 16 [px]")
 
 
+def _check_track(
+    track: tuple[NDArray[np.float64], NDArray[np.float64]],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Validate a desired track ``(times (R,), points (R, 3))``."""
+    t_d = np.asarray(track[0], dtype=np.float64)
+    p_d = np.asarray(track[1], dtype=np.float64)
+    if t_d.ndim != 1 or len(t_d) == 0 or p_d.shape != (len(t_d), 3):
+        raise ConfigError(f"desired_track must be times (R,) and points (R, 3), got {t_d.shape} "
+                          f"and {p_d.shape}")
+    if not (np.all(np.isfinite(t_d)) and np.all(np.isfinite(p_d))) or np.any(np.diff(t_d) < 0):
+        raise ConfigError("desired_track must be finite, its times non-decreasing")
+    return t_d, p_d
+
+
+@dataclass
+class _Inset:
+    """The error inset of a video: the camera axes, scale, magnification and scale bar."""
+
+    layout: inset_mod.InsetLayout
+    font: Any
+    right: NDArray[np.float64]  # camera right axis (world, unit)
+    up: NDArray[np.float64]  # camera up axis (world, unit)
+    ppm: float  # frame scale at the desired path's depth [px/m]
+    magnification: float
+    bar_m: float  # scale-bar length [m]
+
+    def offsets(self, errors: NDArray[np.float64]) -> NDArray[np.float64]:
+        """World errors (K, 3) [m] to offsets from the inset centre (K, 2) [px]."""
+        return inset_mod.image_offsets(errors, self.right, self.up, self.magnification * self.ppm)
+
+    def drawer(self, ep: _Episode, i: int, site_pos: NDArray[np.float64]) -> Callable[[Any], None]:
+        """The drawing of the inset for sample ``i`` of ``ep`` (site at ``site_pos``)."""
+        assert ep.desired is not None and ep.trail is not None and ep.trail_idx is not None
+        err = site_pos - ep.desired[i]
+        current = self.offsets(err[None, :])[0]
+        n = int(np.searchsorted(ep.trail_idx, i, side="right"))
+        trail = np.vstack([ep.trail[:n], current[None, :]])
+
+        def draw(img: Any) -> None:
+            inset_mod.draw_inset(img, self.layout, self.font, magnification=self.magnification,
+                                 bar_m=self.bar_m, ppm=self.ppm, trail=trail, current=current,
+                                 error_norm=float(np.linalg.norm(err)), desired_rgba=DESIRED_RGBA,
+                                 trace_rgba=TRACE_RGBA)
+
+        return draw
+
+
+def _prepare_inset(
+    mujoco: ModuleType,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    episodes: list[_Episode],
+    cam_id: int,
+    width: int,
+    height: int,
+    margin: int,
+    clear: int,
+    magnification: float | None,
+) -> _Inset | None:
+    """Camera axes, scale and magnification of the error inset; the episodes' error trails.
+
+    The episodes carry ``desired`` and their trace grid (``trace``, ``trace_idx``, before
+    decimation). The camera's axes and position are taken at the first state (the scene
+    files' cameras are fixed). The box takes the corner that hides the fewest points of the
+    desired and actual paths, the same in every panel. Returns ``None`` when the automatic
+    magnification says the error is visible without one
+    (:func:`bench.reporting.video_inset.choose_magnification`).
+    """
+    _set_state(mujoco, model, data, episodes[0], 0)
+    xmat = np.asarray(data.cam_xmat[cam_id], dtype=np.float64).reshape(3, 3)
+    right, up, back = xmat[:, 0].copy(), xmat[:, 1].copy(), xmat[:, 2]
+    pts = np.vstack([ep.desired for ep in episodes if ep.desired is not None])
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    depth = float((centre - data.cam_xpos[cam_id]) @ -back)
+    ppm = inset_mod.pixels_per_metre(height, float(model.cam_fovy[cam_id]), depth)
+    seen = [pts] + [ep.trace for ep in episodes if ep.trace is not None]
+    layout = inset_mod.choose_layout(
+        width, height, margin, clear,
+        inset_mod.project_points(np.vstack(seen), data.cam_xpos[cam_id], xmat,
+                                 float(model.cam_fovy[cam_id]), width, height))
+    errors = []
+    for ep in episodes:
+        assert ep.desired is not None and ep.trace is not None and ep.trace_idx is not None
+        errors.append(ep.trace - ep.desired[ep.trace_idx])
+    projected = inset_mod.image_offsets(np.vstack(errors), right, up, 1.0)
+    mag = magnification
+    if mag is None:
+        mag = inset_mod.choose_magnification(np.linalg.norm(projected, axis=1), ppm, layout.radius)
+        if mag is None:
+            for ep in episodes:
+                ep.desired = None
+            return None
+    inset = _Inset(layout, _font(layout.font_px), right, up, ppm, float(mag),
+                   inset_mod.choose_bar(float(mag), ppm, layout.max_bar))
+    for ep, err in zip(episodes, errors, strict=True):
+        assert ep.trace_idx is not None
+        off = inset.offsets(err)
+        keep = _decimate(np.c_[off, np.zeros(len(off))], 0.5, _MAX_TRAIL_SEGMENTS)
+        ep.trail, ep.trail_idx = off[keep], ep.trace_idx[keep]
+    return inset
+
+
 def _render(
     model: mujoco.MjModel,
     episodes: list[_Episode],
@@ -578,6 +698,8 @@ def _render(
     line_width: float | None,
     msaa: int | None,
     progress: ProgressCallback | None,
+    desired_track: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    error_magnification: float | None = None,
 ) -> Path:
     """Render ``episodes`` side by side (each ``width`` wide) into one MP4."""
     mujoco = _mujoco()
@@ -598,6 +720,14 @@ def _render(
         if desired.ndim != 2 or desired.shape[1] != 3 or not np.all(np.isfinite(desired)):
             raise ConfigError(f"desired_path must be finite with shape (N, 3), got {desired.shape}")
 
+    if error_magnification is not None and not (np.isfinite(error_magnification)
+                                                and error_magnification >= 0):
+        raise OutOfRangeError("error_magnification", error_magnification, ">= 0 (0: no inset)")
+    if desired_track is not None and site_id is not None and error_magnification != 0:
+        t_d, p_d = _check_track(desired_track)
+        for ep in episodes:
+            ep.desired = p_d[nearest_indices(t_d, ep.times)]
+
     # Actual-path traces: site positions on a grid of at most _MAX_TRACE_SAMPLES samples.
     if site_id is not None:
         for ep in episodes:
@@ -612,6 +742,11 @@ def _render(
                 mujoco.mj_kinematics(model, data)
                 pts[k] = data.site_xpos[site_id]
             ep.trace, ep.trace_idx = pts, grid
+    overlay = _Overlay(height)
+    inset = None
+    if any(ep.desired is not None for ep in episodes):
+        inset = _prepare_inset(mujoco, model, data, episodes, cam_id, width, height,
+                               2 * overlay.pad, overlay.row, error_magnification)
     if desired is not None:
         tol = _SEGMENT_TOL * _extent(desired)
         desired = np.ascontiguousarray(desired[_decimate(desired, tol, _MAX_PATH_SEGMENTS)])
@@ -631,7 +766,6 @@ def _render(
         legend.append(("desired", DESIRED_RGBA))
     if site_id is not None:
         legend.append(("actual", TRACE_RGBA))
-    overlay = _Overlay(height)
     n_lines = (0 if desired is None else len(desired)) + max(
         (0 if ep.trace is None else len(ep.trace)) for ep in episodes
     )
@@ -670,8 +804,11 @@ def _render(
                     trace += _TRACE_LIFT * (data.cam_xpos[cam_id] - trace)
                     _add_polyline(mujoco, scene, trace, trace_rgba, lw)
                 img = renderer.render()
+                extra = None
+                if inset is not None and site_id is not None:
+                    extra = inset.drawer(ep, i, data.site_xpos[site_id])
                 frame[:, e * width : (e + 1) * width] = overlay.apply(
-                    img, ep.label, float(ep.times[i]), legend
+                    img, ep.label, float(ep.times[i]), legend, extra
                 )
                 if e > 0:  # a thin dark separator between the halves
                     frame[:, e * width - 1 : e * width + 1] = 32
@@ -699,12 +836,15 @@ def render_episode(
     line_width: float | None = None,
     msaa: int | None = None,
     progress: ProgressCallback | None = None,
+    desired_track: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    error_magnification: float | None = None,
 ) -> Path:
     """Render one recorded episode to an MP4 (H.264, yuv420p) through EGL.
 
     Each frame shows the state nearest in time to the frame time, seen from a fixed camera of
     the scene file, with the desired path (green), the actual path of ``trace_site`` so far
-    (orange), the label top-left and ``t = … s`` top-right. States after the first non-finite
+    (orange), the label top-left, ``t = … s`` top-right and, with ``desired_track``, the
+    magnified error inset bottom-right. States after the first non-finite
     one (a diverged run) are not shown: the video holds the last finite state.
 
     Args:
@@ -727,6 +867,13 @@ def render_episode(
         msaa: Multisample anti-aliasing samples per pixel; ``None`` keeps the scene file's
             ``<visual><quality offsamples>`` (MuJoCo's default 4). 0 is ~4x faster on a CPU.
         progress: Called as ``progress(frames_done, frames_total)`` after every frame.
+        desired_track: The desired position of ``trace_site`` over time, ``(times (R,) [s],
+            points (R, 3) [m])``, looked up at each sample's nearest time (give the episode's
+            own sample times for an exact error). With it each panel gets the magnified error
+            inset (:mod:`bench.reporting.video_inset`); ``None``: no inset.
+        error_magnification: The inset's magnification [-]; ``None`` chooses one of the 1-2-5
+            series that keeps 98 % of the errors of all panels in the box (no inset when
+            that is below 2: the error is visible in the scene); 0: no inset.
 
     Returns:
         The path of the written MP4.
@@ -751,6 +898,8 @@ def render_episode(
         line_width=line_width,
         msaa=msaa,
         progress=progress,
+        desired_track=desired_track,
+        error_magnification=error_magnification,
     )
 
 
@@ -775,11 +924,14 @@ def render_side_by_side(
     line_width: float | None = None,
     msaa: int | None = None,
     progress: ProgressCallback | None = None,
+    desired_track: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    error_magnification: float | None = None,
 ) -> Path:
     """Render two episodes of the same scenario side by side into one MP4 of width 2 * width.
 
     Both halves are drawn as in :func:`render_episode` (same camera, desired path, trace
-    colours) and labelled with their controller's name. The video spans both episodes; a
+    colours, the error inset at the same magnification) and labelled with their controller's
+    name. ``desired_track`` serves both episodes. The video spans both episodes; a
     shorter one holds its last state.
 
     Args:
@@ -803,6 +955,13 @@ def render_side_by_side(
         line_width: Width of the path lines [px]; ``None`` scales with ``height``.
         msaa: Multisample anti-aliasing samples per pixel; ``None`` keeps the scene's setting.
         progress: Called as ``progress(frames_done, frames_total)`` after every frame.
+        desired_track: The desired position of ``trace_site`` over time, ``(times (R,) [s],
+            points (R, 3) [m])``, looked up at each sample's nearest time (give the episode's
+            own sample times for an exact error). With it each panel gets the magnified error
+            inset (:mod:`bench.reporting.video_inset`); ``None``: no inset.
+        error_magnification: The inset's magnification [-]; ``None`` chooses one of the 1-2-5
+            series that keeps 98 % of the errors of all panels in the box (no inset when
+            that is below 2: the error is visible in the scene); 0: no inset.
 
     Returns:
         The path of the written MP4.
@@ -829,4 +988,6 @@ def render_side_by_side(
         line_width=line_width,
         msaa=msaa,
         progress=progress,
+        desired_track=desired_track,
+        error_magnification=error_magnification,
     )

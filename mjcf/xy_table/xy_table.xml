@@ -66,7 +66,8 @@
     <material name="beam" rgba="0.85 0.55 0.15 1"/>
     <material name="effector" rgba="0.8 0.1 0.1 1"/>
     <material name="drive" rgba="0.1 0.1 0.1 1"/>
-    <material name="spring" rgba="0.2 0.7 0.3 1"/>
+    <!-- the torsion shaft: dark rubber grey, not the green of the videos' desired path -->
+    <material name="spring" rgba="0.16 0.16 0.17 1"/>
   </asset>
 
   <worldbody>
