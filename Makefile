@@ -3,24 +3,38 @@ PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
+# the tested versions of every package installed (make lock renews them)
+CONSTRAINTS := constraints.txt
 JOBS    ?= 2
 OUT     ?= results
 
-.PHONY: install bench bench-mc test fuzz perf lint video clean
+.PHONY: install lock bench bench-mc test fuzz perf lint video clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(CONSTRAINTS)
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,arms]'
+	$(BIN)/python -m pip install --quiet -c $(CONSTRAINTS) -e '.[dev,arms]'
 	touch $(STAMP)
+
+# newer versions: resolve pyproject.toml afresh in a scratch venv (no constraints) and pin
+# what it installed; then `make test` and `make bench` (.venv reinstalls) before committing
+lock:
+	set -e; d=$$(mktemp -d); trap 'rm -rf "$$d"' EXIT; \
+	$(PY) -m venv "$$d"; \
+	"$$d/bin/python" -m pip install --quiet --upgrade pip; \
+	"$$d/bin/python" -m pip install --quiet -e '.[dev,arms]'; \
+	grep '^#' $(CONSTRAINTS) | grep -v '^# locked ' > "$$d/lock"; \
+	"$$d/bin/python" -c 'import platform as p, datetime as t; print("# locked", t.date.today(), "with", p.python_implementation(), p.python_version(), p.system(), p.machine())' >> "$$d/lock"; \
+	"$$d/bin/python" -m pip freeze --exclude-editable >> "$$d/lock"; \
+	mv "$$d/lock" $(CONSTRAINTS)
 
 bench: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT)
-	@# the arms chapter's videos (headless EGL; skipped with one line where EGL is missing)
-	MUJOCO_GL=egl $(BIN)/python -m bench video puma-payload --controller kelly --compare slotine_li --quiet --out $(OUT)/videos/puma-payload.mp4 || echo "arm videos skipped"
-	MUJOCO_GL=egl $(BIN)/python -m bench video panda-payload --controller kelly --compare slotine_li --quiet --out $(OUT)/videos/panda-payload.mp4 || echo "arm videos skipped"
+	@# the arms chapter's videos (headless EGL, with progress; skipped with one line where EGL is missing)
+	MUJOCO_GL=egl $(BIN)/python -m bench video puma-payload --controller kelly --compare slotine_li --out $(OUT)/videos/puma-payload.mp4 || echo "arm videos skipped"
+	MUJOCO_GL=egl $(BIN)/python -m bench video panda-payload --controller kelly --compare slotine_li --out $(OUT)/videos/panda-payload.mp4 || echo "arm videos skipped"
 
 # the whole benchmark with the claims' robustness study at full size (N = 200 perturbed
 # episodes per run; the finished episodes of `make bench` are reused)

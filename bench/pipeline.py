@@ -18,10 +18,14 @@ are recomputed from the stored time series, without simulating (one line says ho
 One ``bench`` process at a time writes a results folder: it holds ``OUT/.lock``
 (``flock``) for the whole run; a second one is refused at once. Holding the lock, it removes
 temporary files left by a killed process and the summary files of the previous run
-(``metrics.*``, ``claims.json``, ``studies.json``, ``report.*``), which are then regenerated
-from the verified runs: a summary present in the folder always belongs to its runs. Ctrl-C
-stops at once (workers are terminated; every file is written atomically) and says how many
-runs are stored; the same command resumes.
+(``metrics.*``, ``claims.json``, ``studies.json``, ``versions.json``, ``report.*``), which are
+then regenerated from the verified runs: a summary present in the folder always belongs to its
+runs. Ctrl-C stops at once (workers are terminated; every file is written atomically) and says
+how many runs are stored; the same command resumes.
+
+Progress goes to stderr through :mod:`bench.progress` (a bar on a terminal, a line every few
+seconds in a log): the runs, the studies' runs, the robustness study, the figures, and one
+line at the start and end of the claims and the report.
 """
 
 from __future__ import annotations
@@ -32,12 +36,11 @@ import os
 import shutil
 import signal
 import sys
+import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
-
-from tqdm import tqdm
 
 import bench.studies.arms  # registers the arms study
 import bench.studies.optimize  # registers the fair-tuning studies (make bench)
@@ -46,7 +49,9 @@ import bench.studies.tuning  # registers the tuning studies
 from bench.errors import ConfigError, OutOfRangeError, UnknownNameError
 from bench.experiments.scenarios import SCENARIOS, SWEEPS, get_scenario
 from bench.paths import PathError, output_dir
+from bench.progress import note, progress
 from bench.results import (
+    PROJECT_KEY,
     CachedRun,
     ResultsError,
     code_version,
@@ -58,15 +63,17 @@ from bench.results import (
     remove_path,
     remove_run,
     rewrite_metrics,
+    versions,
     write_json,
     write_metrics,
     write_run,
+    write_versions,
 )
-from bench.studies.registry import STUDIES, Job, Runner, run_studies
+from bench.studies.registry import STUDIES, Job, Runner
 
 #: the summary files of a results folder, regenerated from the runs by every :func:`run_suite`
-SUMMARIES = ("metrics.json", "metrics.csv", "claims.json", "studies.json", "report.md",
-             "report.html")
+SUMMARIES = ("metrics.json", "metrics.csv", "claims.json", "studies.json", "versions.json",
+             "report.md", "report.html")
 #: exit status after Ctrl-C (128 + SIGINT, as a shell reports it)
 INTERRUPTED = 130
 #: the robustness study's folder in a results folder (:mod:`bench.mc.claims`)
@@ -230,7 +237,7 @@ def _runs_folder(out: Path) -> Path:
     runs = out / "runs"
     if (runs.exists() or runs.is_symlink()) and not runs.is_dir():
         remove_path(runs)
-        tqdm.write(f"{runs}: not a folder; removed", file=sys.stderr)
+        note(f"{runs}: not a folder; removed")
     runs.mkdir(parents=True, exist_ok=True)
     return runs
 
@@ -248,7 +255,7 @@ def stamp() -> dict[str, Any]:
     project, recorded) and ``metrics_version``."""
     libs = library_versions()
     return {"version": code_version(), "libraries": libs,
-            "versions": {**libs, "adaptive_bench": project_version()},
+            "versions": {**libs, PROJECT_KEY: project_version()},
             "metrics_version": metrics_version()}
 
 
@@ -360,17 +367,16 @@ def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1,
         st = stamp()
         rows: dict[str, dict[str, Any]] = {}
         remetered = 0
-        # disable=None: no bar when stderr is not a terminal (logs, CI); --quiet: never
-        bar = tqdm(total=len(jobs), desc="runs", disable=True if quiet else None,
-                   file=sys.stderr, unit="run")
+        # on a terminal a bar, in a log a line every few seconds; --quiet: nothing
+        bar = progress(len(jobs), "runs", unit="run", quiet=quiet)
 
         def take(job: Job, row: dict[str, Any]) -> None:
             nonlocal remetered
             damaged = row.pop("damaged", None)
             remetered += bool(row.pop("remetered", False))
             if damaged:
-                tqdm.write(f"{out / 'runs' / job.run_id}: cached result damaged ({damaged}); "
-                           "recomputed", file=sys.stderr)
+                note(f"{out / 'runs' / job.run_id}: cached result damaged ({damaged}); "
+                     "recomputed")
             rows[job.run_id] = row
             if _TALLY is not None:
                 _TALLY.add(job.run_id)
@@ -394,9 +400,8 @@ def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1,
         finally:
             bar.close()
             if remetered:
-                tqdm.write(f"{out / 'runs'}: metrics of {remetered} run(s) recomputed from their "
-                           "stored time series (metrics code changed; nothing simulated)",
-                           file=sys.stderr)
+                note(f"{out / 'runs'}: metrics of {remetered} run(s) recomputed from their "
+                     "stored time series (metrics code changed; nothing simulated)")
     return [rows[j.run_id] for j in jobs]
 
 
@@ -407,6 +412,39 @@ def job_runner(out: Path, n_jobs: int = 1, quiet: bool = False) -> Runner:
         return run_jobs(jobs, out, n_jobs, quiet)
 
     return runner
+
+
+def run_all_studies(folder: Path, n_jobs: int = 1, quiet: bool = False,
+                    only: list[str] | None = None) -> dict[str, Any]:
+    """Run the registered studies of the chapters ``only`` (all when empty), as
+    :func:`bench.studies.registry.run_studies` does, with one progress bar over all their
+    runs (a study decides its runs as it goes, so the bar counts them, and names the study
+    and how many are done) instead of a bar per batch of runs."""
+    todo = [(name, st) for name, st in STUDIES.items() if not only or st.chapter in only]
+    out: dict[str, Any] = {}
+    with progress(None, "studies", unit="run", quiet=quiet) as bar:
+        def runner(jobs: Sequence[Job], /) -> list[dict[str, Any]]:
+            rows = run_jobs(jobs, folder, n_jobs, quiet=True)
+            bar.update(len(jobs))
+            return rows
+
+        for i, (name, st) in enumerate(todo):
+            bar.set_description_str(f"studies {i}/{len(todo)} ({name})", refresh=False)
+            out[name] = st.fn(folder, runner)
+        bar.set_description_str(f"studies {len(todo)}/{len(todo)}", refresh=False)
+    return out
+
+
+@contextlib.contextmanager
+def _phase(what: str, quiet: bool) -> Iterator[None]:
+    """One line when a phase without a bar of its own starts and one with its duration when
+    it ends (stderr; nothing when ``quiet``)."""
+    t0 = time.perf_counter()
+    if not quiet:
+        note(f"{what} ...")
+    yield
+    if not quiet:
+        note(f"{what}: done in {time.perf_counter() - t0:.1f} s")
 
 
 def study_rows(folder: Path, studies: dict[str, Any],
@@ -444,15 +482,22 @@ def write_outputs(folder: Path, rows: list[dict[str, Any]], studies: dict[str, A
     from bench.reporting.figures import make_figures
     from bench.reporting.mc_figures import robustness_figures
     from bench.reporting.report import write_report
+    from bench.reporting.sensitivity import sensitivity_figures
 
     studies = {**studies, "T3-T4": bench.studies.tar.t3_t4_table(rows)}
     write_json(folder / "studies.json", studies)
     figs = make_figures(folder, rows + study_rows(folder, studies, rows), quiet)
-    claims = evaluate_claims(rows, studies)
-    write_json(folder / "claims.json", claims)
-    rfigs = robustness_figures(folder, robustness, ROBUSTNESS) if robustness else []
-    write_report(folder, rows, claims, figs, studies, robustness=robustness,
-                 robustness_figs=rfigs)
+    figs += sensitivity_figures(folder, rows)  # Figs. S.1-S.3 of the X-* sweeps (chapter 5)
+    with _phase("claims", quiet):
+        claims = evaluate_claims(rows, studies)
+        write_json(folder / "claims.json", claims)
+    rfigs = []
+    if robustness:
+        with _phase("robustness figures", quiet):
+            rfigs = robustness_figures(folder, robustness, ROBUSTNESS)
+    with _phase("report.md, report.html", quiet):
+        write_report(folder, rows, claims, figs, studies, robustness=robustness,
+                     robustness_figs=rfigs)
     return claims, figs + rfigs
 
 
@@ -481,7 +526,10 @@ def _prepare(folder: Path) -> None:
 def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
               only: list[str] | None = None, *, scenarios: list[str] | None = None,
               controllers: list[str] | None = None, mc: int | None = None) -> int:
-    """Run the benchmark, write metrics, figures, claims and the report; print a summary.
+    """Run the benchmark, write metrics, figures, claims and the report; print a summary
+    (:func:`bench.reporting.summary.format_summary`: per chapter the runs, the diverged ones
+    by controller and scenario, the claims' verdicts; the robustness per claim; the totals
+    and the paths of ``report.html`` and ``metrics.csv``, where the full tables are).
 
     After the studies, the robustness study of the headline claims runs into
     ``out/robustness`` (:mod:`bench.mc.claims`, plan ``bench/data/robustness.toml``; not with
@@ -490,7 +538,7 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
     Args:
         out: the results folder (``--out``).
         jobs: worker processes (``--jobs``, >= 1).
-        quiet: no progress bar, no metrics table.
+        quiet: no progress, and of the summary only the totals and the paths.
         only: chapters (as declared, see :func:`chapters`).
         scenarios: scenario or sweep names to run (see :func:`all_jobs`); with this or
             ``controllers`` the studies (which need their own runs) are skipped.
@@ -506,9 +554,8 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
             of no run, or the folder is in use by another bench process (all before any run).
     """
     global _TALLY
-    from bench.evaluation.claims import format_claims
-    from bench.mc.claims import format_robustness, load_plan, run_robustness
-    from bench.reporting.text import metrics_table
+    from bench.mc.claims import load_plan, run_robustness
+    from bench.reporting.summary import format_summary
 
     check_jobs(jobs)
     if mc is not None and (isinstance(mc, bool) or not isinstance(mc, int) or mc < 2):
@@ -530,13 +577,14 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
             phase = "studies"
             n_cached = sum(r.pop("cached", False) for r in rows)
             studies = ({} if scenarios or controllers else
-                       run_studies(folder, job_runner(folder, jobs, quiet), only))
+                       run_all_studies(folder, jobs, quiet, only))
             phase = "robustness"
             robustness = ({} if scenarios or controllers else
                           run_robustness(folder / ROBUSTNESS, plan, jobs=jobs, quiet=quiet,
                                          chapters=only))
             phase = "outputs"
             write_metrics(folder, rows)
+            write_versions(folder, rows)
             claims, figs = write_outputs(folder, rows, studies, quiet, robustness)
         except KeyboardInterrupt:
             n = _stored(folder, ids, tally)
@@ -555,11 +603,6 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
             return INTERRUPTED
         finally:
             _TALLY = None
-    if not quiet:
-        print(metrics_table(r for r in rows if r["group"] == r["scenario"]))  # scenarios' own
-        print()
-    print(format_claims(claims))
-    if robustness:
-        print("\n" + format_robustness(robustness))
-    print(f"\n{len(rows)} runs ({n_cached} from cache), {len(figs)} figures -> {folder}/")
+    print(format_summary(rows, claims, folder, cached=n_cached, figures=len(figs),
+                         robustness=robustness, versions=versions(), quiet=quiet))
     return 0

@@ -10,6 +10,8 @@ Layout of a results folder::
                                     sha256 of the .npz and a digest of the sidecar itself
       figures/fig_<n>.png           figures mirroring the report's
       claims.json, studies.json     claim verdicts, studies
+      versions.json                 the MuJoCo, Pinocchio, numpy and project versions the
+                                    summaries were made with (:func:`write_versions`)
       report.md, report.html        the reproduction report
 
 **Atomic writes.** A file is written to a temporary file in the same folder
@@ -703,3 +705,33 @@ def project_version() -> str:
         return importlib.metadata.version("adaptive-bench")
     except importlib.metadata.PackageNotFoundError:
         return "unknown"
+
+
+#: the key of this project's version beside the libraries' (:func:`versions`)
+PROJECT_KEY = "adaptive_bench"
+
+
+def versions() -> dict[str, str]:
+    """What a results file records: :func:`library_versions` and this project's version
+    (key :data:`PROJECT_KEY`), e.g. ``{"mujoco": "4.0.1", "pinocchio": "4.1.0", "numpy":
+    "2.4.6", "example-robot-data": "6.0.0", "adaptive_bench": "0.1.0"}``."""
+    return {**library_versions(), PROJECT_KEY: project_version()}
+
+
+def write_versions(folder: Path, rows: Iterable[Mapping[str, Any]]) -> None:
+    """Write ``versions.json``: the versions the summaries of ``folder`` (``metrics.*``,
+    ``claims.json``, ``studies.json``, ``report.*``; JSON lists or tables read as they are,
+    hence a file of their own) were made with (:func:`versions`, Python's), and how many of
+    ``rows`` (metrics rows) each recorded set of versions computed: a run reused from the
+    cache keeps the versions it was computed with (the libraries are in its cache key, the
+    project's version is not)."""
+    import platform
+
+    counts: dict[str, tuple[dict[str, str], int]] = {}
+    for r in rows:
+        v = dict(r.get("versions") or {})
+        k = json.dumps(v, sort_keys=True)
+        counts[k] = (v, counts.get(k, (v, 0))[1] + 1)
+    write_json(folder / "versions.json", {
+        "versions": versions(), "python": platform.python_version(),
+        "runs": [{"versions": v, "runs": n} for v, n in counts.values()]})

@@ -63,6 +63,17 @@ def test_the_shipped_plan_resolves_against_the_claims_and_runs() -> None:
     assert "encoder.noise" not in xy.readers["xy-sim__kelly"]  # chapter 4: no encoder
 
 
+def test_a_chapter_selection_drops_keys_its_runs_do_not_read() -> None:
+    """``suite --only 3 --only 4``: the XY set's encoder noise is read only by chapter 5's runs,
+    so with chapters 3 and 4 it is dropped (not refused); the whole plan keeps it."""
+    whole = prepare(load_plan())
+    part = prepare(load_plan(), chapters=["3", "4"])
+    assert {c["id"] for c in part.claims} == {"C1", "C2", "C4"}
+    keys = [p.key for p in part.groups["xy_table"].specs]
+    assert "encoder.noise" not in keys and "plant.mass" in keys
+    assert "encoder.noise" in [p.key for p in whole.groups["xy_table"].specs]
+
+
 #: claims of every way a check names runs (validated like claims.toml's)
 TABLE = [
     {"id": "Y1", "source": "t", "wording": "runs and sweep points", "checks": [

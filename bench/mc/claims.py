@@ -28,7 +28,8 @@ would erase the point and is refused.
   metrics (:func:`bench.mc.study.flatten_metrics`) and the whole metrics row as strict JSON;
 - ``checks.parquet``: tidy (claim, check, episode, value, holds, measured);
 - ``summary.json``: the plan, per claim and check the robustness, per case (a run without
-  its controller) the statistics of :func:`bench.mc.stats.summarize`.
+  its controller) the statistics of :func:`bench.mc.stats.summarize`, and the versions
+  (:func:`bench.results.versions`).
 
 **Reuse.** Each row of ``runs.parquet`` carries a key: the hash of its run's nominal cache
 key (:func:`bench.results.config_hash`: configuration, controller, episode code, libraries),
@@ -227,12 +228,15 @@ def _shape(values: list[Any]) -> Any:
 
 
 def build_group(name: str, specs: Sequence[str], runs: Sequence[RunId], seed: int,
-                base: dict[str, Any]) -> Group:
+                base: dict[str, Any], strict: bool = True) -> Group:
     """Resolve a group: which run reads which key, nominal values, shapes, row keys.
 
+    ``strict=False`` (a selection of chapters, whose runs may be a part of the set's): a key
+    no selected run reads is dropped instead of refused.
+
     Raises:
-        ConfigError: a key no run of the group reads; an absolute draw of a sweep point's
-            key; a relative draw of a non-numeric value.
+        ConfigError: (strict) a key no run of the group reads; an absolute draw of a sweep
+            point's key; a relative draw of a non-numeric value.
     """
     from bench.results import code_version, config_hash, library_versions, metrics_version
 
@@ -258,6 +262,8 @@ def build_group(name: str, specs: Sequence[str], runs: Sequence[RunId], seed: in
             g.seeded[r] = "seed" not in ov
         except ConfigError:
             g.seeded[r] = False
+    if not strict:
+        g.specs = tuple(p for p in g.specs if any(p.key in g.readers[str(rid)] for rid in g.runs))
     for p in g.specs:
         vals = [g.nominal[str(rid)][p.key] for rid in g.runs if p.key in g.readers[str(rid)]]
         if not vals:
@@ -411,7 +417,8 @@ def prepare(plan: Plan, table: list[dict[str, Any]] | None = None, *,
     for case in plan.figures:
         if case not in all_cases:
             raise UnknownNameError("figure case", case, all_cases)
-    groups = {name: build_group(name, plan.perturb[name], list(rs.values()), plan.seed, base)
+    groups = {name: build_group(name, plan.perturb[name], list(rs.values()), plan.seed, base,
+                                strict=not chapters)
               for name, rs in members.items()}
     return Prepared(plan, claims, group_of, groups)
 
@@ -521,9 +528,8 @@ def run_robustness(out_dir: str | Path, plan: Plan | None = None, *, jobs: int =
     Raises:
         ConfigError: a bad plan (see :func:`prepare`), ``jobs`` < 1.
     """
-    from tqdm import tqdm
-
-    from bench.results import write_json
+    from bench.progress import progress
+    from bench.results import versions, write_json
 
     plan = (load_plan() if plan is None else plan).with_episodes(episodes)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -558,8 +564,8 @@ def run_robustness(out_dir: str | Path, plan: Plan | None = None, *, jobs: int =
         write_table(path, to_table([rows[k] for k in sorted(rows)], FILE_KEY))
 
     t0 = time.perf_counter()
-    bar = tqdm(total=len(specs), desc=f"robustness ({sched.description})", unit="run",
-               disable=True if quiet else None, leave=False)
+    bar = progress(len(specs), f"robustness ({sched.description})", unit="run", quiet=quiet,
+                   leave=False)
     drain(sched, run_task, _tasks(specs, jobs), rows,
           lambda r: (r["group"], r["episode"], r["run_id"]), checkpoint, bar, checkpoint_s,
           close=own)
@@ -576,7 +582,7 @@ def run_robustness(out_dir: str | Path, plan: Plan | None = None, *, jobs: int =
         "note": plan.note, "overrides": base, "computed": len(specs),
         "reused": sum(1 for g in prep.groups.values() for i in range(plan.episodes)
                       for rid in g.runs if (g.name, i, str(rid)) in stored),
-        "wall_time_s": wall, "confidence": rb.CONFIDENCE,
+        "wall_time_s": wall, "confidence": rb.CONFIDENCE, "versions": versions(),
     }
     write_json(out / "summary.json", summary)
     return summary

@@ -8,7 +8,8 @@ controller) and maps the pure :func:`run_task` over them with a scheduler
 (:mod:`bench.mc.schedulers`), then writes
 
 - ``episodes.parquet``: one row per (episode, controller), the study key in its metadata;
-- ``summary.json``: the study and :func:`bench.mc.stats.summarize` of the rows.
+- ``summary.json``: the study, :func:`bench.mc.stats.summarize` of the rows and the
+  versions it was computed with (:func:`bench.results.versions`).
 
 Rows of an existing ``episodes.parquet`` with the same study key are kept, not recomputed.
 """
@@ -305,7 +306,7 @@ def run_study(scenario: str, controllers: Sequence[str], n_episodes: int, seed: 
     Raises:
         ConfigError: a bad perturbation, controller list or size.
     """
-    from bench.results import write_json
+    from bench.results import versions, write_json
 
     controllers = list(controllers)
     if not controllers or len(set(controllers)) != len(controllers):
@@ -344,6 +345,7 @@ def run_study(scenario: str, controllers: Sequence[str], n_episodes: int, seed: 
         "n_episodes": n_episodes, "seed": seed, "perturbations": list(perturbations),
         "overrides": base, "computed": len(specs), "reused": len(old), "wall_time_s": wall,
         "stats": stats.summarize(order, controllers, seed=seed, n_resamples=n_resamples),
+        "versions": versions(),
     }
     write_json(out / "summary.json", summary)
     return out
@@ -375,7 +377,8 @@ def drain(sched: Scheduler, fn: Any, tasks: Sequence[Any], rows: dict[Any, dict[
 
 
 def _progress(show: bool, total: int, desc: str) -> Any:
-    """A tqdm bar over episodes (disabled unless ``show``)."""
-    from tqdm import tqdm
+    """A bar over episodes (:func:`bench.progress.progress`: off a terminal a line every few
+    seconds; nothing unless ``show``)."""
+    from bench.progress import progress
 
-    return tqdm(total=total, desc=desc, unit="episode", disable=not show, leave=False)
+    return progress(total, desc, unit="episode", quiet=not show, leave=False)

@@ -302,8 +302,11 @@ class _Session:
             self.study.tell(trial, v)
 
     def result(self) -> tuple[dict[str, Any], Job | None]:
-        """The result (JSON-ready) over the first ``n_trials`` trials, and the best's job."""
+        """The result (JSON-ready) over the first ``n_trials`` trials, and the best's job;
+        ``versions``: the libraries and this project (:func:`bench.results.versions`)."""
         from optuna.trial import TrialState
+
+        from bench.results import versions
 
         p, c = self.problem, self.problem.controller
         trials = [t for t in self.study.get_trials(deepcopy=False)
@@ -323,7 +326,7 @@ class _Session:
         res: dict[str, Any] = {
             "kind": KIND, "scenario": p.scenario, "controller": c, "metric": p.metric,
             "seed": p.seed, "n_trials": p.n_trials, "extra": p.extra, "study": p.name,
-            "storage": str(self.path), "ran_now": self.ran,
+            "storage": str(self.path), "ran_now": self.ran, "versions": versions(),
             "sampler": f"TPE (seed {p.seed}, {N_STARTUP} seeded random startup trials; "
                        "trial 0 = the gains as printed)",
             "space": [{"key": g.key, "printed": g.printed, "lo": g.lo, "hi": g.hi,
