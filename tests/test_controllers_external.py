@@ -350,17 +350,16 @@ def test_cache_key_follows_the_users_file(isolated_controllers: Any, fixed_versi
     def bench() -> tuple[str, dict[str, Any]]:
         assert main(["bench", "--scenario", "rt-motor", "--controller", ref, "--out", str(out),
                      "--quiet"]) == 0
-        lines = capsys.readouterr().out.strip().splitlines()
-        return lines[-1], json.loads(sidecar.read_text())
+        return capsys.readouterr().out, json.loads(sidecar.read_text())
 
     line1, run1 = bench()
     line2, run2 = bench()
-    assert "1 runs (0 from cache)" in line1 and "1 runs (1 from cache)" in line2
+    assert "1 runs (0 from cache" in line1 and "1 runs (1 from cache" in line2
     assert run1["hash"] == run2["hash"]
     src.write_text(src.read_text() + "\n# an edit that changes no number\n")
     isolated_controllers()  # a new process would load the edited file: as here, from now on
     line3, run3 = bench()
-    assert "1 runs (0 from cache)" in line3 and run3["hash"] != run1["hash"]
+    assert "1 runs (0 from cache" in line3 and run3["hash"] != run1["hash"]
     assert run3["metrics"]["rms_error"] == run1["metrics"]["rms_error"]
 
 

@@ -295,6 +295,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the study's folder (or [mc] out); a rerun computes only the "
                          "missing episodes")
     mc.add_argument("--json", action="store_true", help="print summary.json")
+    mc.add_argument("--quiet", action="store_true",
+                    help="no progress (default: a bar on a terminal, a line every few "
+                         "seconds in a log)")
     with_cfg(mc)
 
     pf = sub.add_parser("perf", help="harness vs bare MuJoCo + Pinocchio floor",

@@ -210,7 +210,7 @@ def mc_command(args: argparse.Namespace) -> int:
                   f"`dask worker {opts.scheduler}`", file=sys.stderr, flush=True)
         folder = run_study(opts.scenario, opts.controllers, opts.episodes, opts.seed,
                            opts.perturb, out, jobs=max(1, workers), scheduler=sched,
-                           overrides=opts.overrides, progress=sys.stderr.isatty())
+                           overrides=opts.overrides, progress=not args.quiet)
     finally:
         sched.close()
     from bench.reporting.mc_figures import write_study_figures
