@@ -232,7 +232,9 @@ def test_tuned_claims_with_the_printed_runs_change_nothing() -> None:
     assert len(tc["C2"]["checks"]) == 7 and tc["C2"]["verdict_tuned"] == tc["C2"]["verdict"]
     for c in tc["C2"]["checks"]:
         assert c["tuned"] == c["printed"] and c["holds_tuned"] == c["holds"]
-    md = "\n".join(opt.tuned_markdown(claims, studies | {"x": {
+    from bench.reporting.report_tuning import tuning_markdown
+
+    md = "\n".join(tuning_markdown(claims, studies | {"x": {
         "kind": opt.KIND, "results": []}}))
     assert md == ""  # no result, no section
 

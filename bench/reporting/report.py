@@ -3,7 +3,7 @@
 Its parts, top to bottom: the header (what was reproduced, the versions of adaptive-bench,
 MuJoCo, Pinocchio and NumPy, the date and the command, the contents by chapter and scenario),
 the claims (:mod:`bench.reporting.report_claims`), the fair tuning
-(:func:`bench.studies.optimize.tuned_markdown`), one section per chapter (its note, per
+(:func:`bench.reporting.report_tuning.tuning_markdown`), one section per chapter (its note, per
 scenario its settings and table, :mod:`bench.reporting.report_tables`, then its figures), the
 studies (:mod:`bench.reporting.report_studies`) and the robustness study
 (:mod:`bench.reporting.mc_report`). The Markdown links the figures relatively
@@ -176,7 +176,8 @@ def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
             between the two builds).
     """
     from bench.experiments.scenarios import CHAPTER_NOTES, SCENARIOS
-    from bench.studies.optimize import KIND, tuned_markdown
+    from bench.reporting.report_tuning import tuning_markdown
+    from bench.studies.optimize import KIND
 
     by_sc: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
@@ -189,7 +190,7 @@ def build_markdown(rows: list[dict[str, Any]], claims: list[dict[str, Any]],
         if scs or chfigs:
             sections[ch] = (title, scs, chfigs)
     configs = {} if configs is None else configs
-    tuned = tuned_markdown(claims, studies)  # the claims with every controller tuned alike
+    tuned = tuning_markdown(claims, studies)  # the claims with every controller tuned alike
     studies = {k: v for k, v in studies.items() if not (isinstance(v, dict)
                                                         and v.get("kind") == KIND)}
     heads = ["Claims", *(["Fair tuning"] if tuned else []),
