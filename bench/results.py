@@ -179,7 +179,7 @@ def _canonical(obj: Any) -> bytes:
 #: the figures and the studies read)
 NPZ_NAMES = {"ref_q": "desired", "ref_qd": "desired_qd", "u": "tau", "report_d": "report_desired"}
 #: an Episode's text-tuple fields (stored as string arrays)
-TEXT_FIELDS = frozenset({"coords", "units", "theta_names", "theta_units"})
+TEXT_FIELDS = frozenset({"coords", "units", "theta_names", "theta_units", "input_units"})
 #: an Episode's bookkeeping fields stored as JSON text (Python floats round-trip exactly)
 JSON_FIELDS = frozenset({"config", "diverged", "mujoco_warnings"})
 
@@ -582,7 +582,8 @@ def write_metrics(folder: Path, rows: Iterable[dict[str, Any]]) -> None:
     for r in rows:
         f: dict[str, Any] = {}
         for k, v in r.items():
-            if isinstance(v, list) and k not in ("coords", "units", "theta_names"):
+            if isinstance(v, list) and k not in ("coords", "units", "theta_names",
+                                                 "input_units"):
                 names = r["theta_names"] if k.startswith("theta") else r["coords"]
                 if k in ("rms_effort", "chatter"):
                     names = [f"u{i + 1}" for i in range(len(v))]

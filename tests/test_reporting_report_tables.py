@@ -69,3 +69,28 @@ def test_many_parameters_are_summarised():
     assert head[3] == "θ̂ final: max scaled error of 7 parameters [1]"
     assert cells[3] == "0.25" and cells[4] == "0.1 (detrended 0.01)"
     assert scaled([1.0], [0.0]) is None and scaled([None], [1.0]) is None
+
+
+def test_effort_header_names_the_inputs_units():
+    from bench.reporting.report_tables import effort_header
+
+    assert effort_header([_row(input_units=["N", "N m"])]) == "RMS effort [N, N m]"
+    assert effort_header([_row(input_units=["N m"] * 6)]) == "RMS effort [N m]"
+    assert effort_header([_row()]) == "RMS effort [controller input: N or N m]"  # stored before
+
+
+@pytest.mark.parametrize("scenario, units", [
+    ("rt-equivalent", ["N", "N m"]),             # τ = (F, M) of eq. 3.1-3.2
+    ("xy-sim", ["N m", "N m"]),                  # chapter 4: motor torques (native units)
+    ("xy-exp-rigid-diagonal", ["N", "N"]),       # chapter 5: forces at the wheel (§5.1)
+    ("puma-nominal", ["N m"] * 6),               # six hinges
+])
+def test_runs_record_the_units_of_their_inputs(scenario: str, units: list[str],
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from bench.cli.main import main
+
+    assert main(["run", scenario, "--controller", "pd", "--set", "duration=0.05", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["input_units"] == units and len(out["rms_effort"]) == len(units)

@@ -108,6 +108,9 @@ class Metrics:
     diverged_at: float | None
     diverged_reason: str | None
     wall_time_s: float
+    #: the SI units of the controller's inputs (rms_effort, chatter); empty for a run stored
+    #: before they were recorded
+    input_units: list[str]
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dictionary (JSON-ready)."""
@@ -204,6 +207,7 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
         diverged_at=None if dv is None else dv["time"],
         diverged_reason=None if dv is None else dv["reason"],
         wall_time_s=ep.wall_time_s,
+        input_units=list(ep.input_units),
         theta_fluct_detrended=est["theta_fluct_detrended"],
         theta_mean_last=est["theta_mean_last"], theta_drift=est["theta_drift"],
         **errors,

@@ -96,6 +96,16 @@ def _fluct(r: Mapping[str, Any], fixed: bool) -> str:
     return out + ("" if det is None else f" (detrended {sig(scaled(det, true))})")
 
 
+def effort_header(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The effort column's header with the controller inputs' units: ``RMS effort [N, N m]``
+    (one unit when all inputs share it; the generic text for runs stored without them)."""
+    units = next((list(r["input_units"]) for r in rows if r.get("input_units")), [])
+    if not units:
+        return "RMS effort [controller input: N or N m]"
+    shown = units if len(set(units)) > 1 else units[:1]
+    return f"RMS effort [{', '.join(shown)}]"
+
+
 def scenario_table(rows: Sequence[Mapping[str, Any]], adapt: bool = True) -> list[str]:
     """The Markdown table of a scenario's runs (``adapt``: the scenario's ``adapt`` key)."""
     if not rows:
@@ -111,7 +121,7 @@ def scenario_table(rows: Sequence[Mapping[str, Any]], adapt: bool = True) -> lis
         fl_head = "θ̂ fluctuation: max scaled std over the last 1 s [1]"
     heads = ["controller", coords_header("RMS error", coords, units),
              coords_header("max error", coords, units), th_head, fl_head,
-             "RMS effort [controller input: N or N m]", "status"]
+             effort_header(rows), "status"]
     body = []
     for r in rows:
         fixed = fixed_estimates(r, adapt)

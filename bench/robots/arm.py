@@ -439,6 +439,7 @@ class ArmPlant(JointPlant):
         self.coords = info.joints
         self.report_names = info.joints
         self.report_units = tuple("rad" if k == "hinge" else "m" for k in info.kinds)
+        self.input_units = tuple("N m" if k == "hinge" else "N" for k in info.kinds)
         self.bind(info.qpos_adr, info.dof_adr)
 
 

@@ -43,6 +43,7 @@ class RTRobotPlant(JointPlant):
     coords = ("r", "phi")
     report_names = ("r", "phi")
     report_units = ("m", "rad")
+    input_units = ("N", "N m")
 
     def __init__(self, variant: str, physics_dt: float,
                  edit: Callable[[mujoco.MjSpec], None] | None = None) -> None:

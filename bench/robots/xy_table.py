@@ -98,6 +98,9 @@ class XYTablePlant(Plant):
         self._s = r if self.linear else np.ones(2)  # controller coordinate per wheel angle
         self._r = r
         self.coords = ("x_motor", "y_motor") if self.linear else ("phi1", "phi3")
+        # τ: the motors' torques (native units, chapter 4) or the equivalent forces at the
+        # wheel radius (§5.1's linear units)
+        self.input_units = ("N", "N") if self.linear else ("N m", "N m")
         if self.linear:
             self.report_names = ("x_motor", "y_motor", "x", "y")
             self.report_units = ("m", "m", "m", "m")

@@ -458,6 +458,7 @@ class _Batch:
             controller=ctrl.name,
             coords=plant.report_names,
             units=plant.report_units,
+            input_units=plant.input_units,
             theta_names=ctrl.model.theta_names,
             theta_units=ctrl.model.theta_units,
             theta_true=s.theta_true,

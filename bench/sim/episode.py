@@ -46,6 +46,7 @@ class Episode:
     diverged: dict[str, Any] | None = None
     wall_time_s: float = 0.0
     mujoco_warnings: list[str] = field(default_factory=list)
+    input_units: tuple[str, ...] = ()
 
     @property
     def error(self) -> Array:

@@ -410,6 +410,7 @@ def _record(s: LoopSetup, law: Controller | None, X: Array, U: Array, QH: Array 
         controller=EXTERNAL if law is None else law.name,
         coords=plant.report_names,
         units=plant.report_units,
+        input_units=plant.input_units,
         theta_names=() if law is None else law.model.theta_names,
         theta_units=() if law is None else law.model.theta_units,
         theta_true=s.theta_true,

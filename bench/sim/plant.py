@@ -86,6 +86,7 @@ class Plant(ABC):
         coords: controller coordinate names (report order).
         report_names: names of the report's error coordinates (e.g. ``("r", "phi")``).
         report_units: their SI units.
+        input_units: the SI units of the controller's inputs τ (one per input).
     """
 
     robot: str = ""
@@ -93,6 +94,7 @@ class Plant(ABC):
     coords: tuple[str, ...] = ()
     report_names: tuple[str, ...] = ()
     report_units: tuple[str, ...] = ()
+    input_units: tuple[str, ...] = ()
 
     #: True when :meth:`update` must be called before every control period
     has_update: bool = False
