@@ -88,18 +88,13 @@ def grid_table(res: Mapping[str, Any]) -> str:
     """The grid as a table: value, J_e [unit], the RMS error of each coordinate [unit]."""
     from tabulate import tabulate
 
-    from bench.studies.tuning import JE_FROM_S
+    from bench.studies.tuning import JE_FROM_S, je_text
 
     coords, units = res.get("coords") or [], res.get("units") or []
     rms_heads = [f"RMS {c} [{u}]" for c, u in zip(coords, units, strict=False)]
     rows = []
     for t in res["rows"]:
-        if t["diverged"]:
-            je = "diverged"
-        elif t["J_e"] is None:
-            je = "undefined"
-        else:
-            je = f"{t['J_e']:.4g}"
+        je = je_text(t)
         rms = ["" if x is None else f"{x:.3g}" for x in t["rms_error"]]
         rms += [""] * (len(rms_heads) - len(rms))
         mark = "<- best" if t["value"] == res["best"] else ""

@@ -58,18 +58,21 @@ def tune_table(scenario: str, controller: str, key: str, values: list[Any], runn
     return {"scenario": scenario, "controller": controller, "key": key, "rows": table, "best": best}
 
 
+def je_text(row: dict[str, Any]) -> str:
+    """A grid row's J_e as text: the value (4 significant digits), ``diverged`` or
+    ``undefined``."""
+    if row["diverged"]:
+        return "diverged"
+    return "undefined" if row["J_e"] is None else f"{row['J_e']:.4g}"
+
+
 def format_tune(res: dict[str, Any]) -> str:
     """The tuning table as text."""
     lines = [f"tune {res['scenario']} / {res['controller']}: {res['key']}",
              f"  {'value':>12s} {'J_e [m^2]':>12s}  rms error"]
     for t in res["rows"]:
         mark = " <- best" if t["value"] == res["best"] else ""
-        if t["diverged"]:
-            je = "diverged"
-        elif t["J_e"] is None:
-            je = "undefined"
-        else:
-            je = f"{t['J_e']:.4g}"
+        je = je_text(t)
         rms = ", ".join(f"{x:.3g}" for x in t["rms_error"] if x is not None)
         lines.append(f"  {t['value']!s:>12s} {je:>12s}  {rms}{mark}")
     return "\n".join(lines)
