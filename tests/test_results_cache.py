@@ -234,7 +234,8 @@ def test_filters():
     assert {j.chapter for j in js} == {"3"}
     # --only follows the declared chapters: Tar's sweeps are "tar", though on rt-equivalent
     tar = all_jobs(only=["tar"])
-    assert {j.group for j in tar} == {"T-svd-gamma", "T-svd-threshold"}
+    assert {j.group for j in tar} == {"T-svd-gamma", "T-svd-threshold", "T-exact-theta0",
+                                      "T11-disturbance-adapt"}
     assert not {j.group for j in all_jobs(only=["3"])} & {j.group for j in tar}
     assert len(all_jobs()) == sum(len(all_jobs(only=[c])) for c in ("3", "4", "5", "tar", "arms"))
     assert all_jobs(scenarios=[], controllers=[]) == all_jobs()

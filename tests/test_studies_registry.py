@@ -69,7 +69,8 @@ def test_chattering_study_through_a_runner(tmp_path):
     assert first.run == RunId("xy-exp-flex-diagonal", "kelly", "chatter", (("f", 2.0),))
     assert first.run_id == "chatter__xy-exp-flex-diagonal__f=2.0__kelly"
     assert math.isclose(first.overrides["omega0"][0], 2.0 * 2 * math.pi)
-    assert len(run.jobs) == 4 * 9 and {j.chapter for j in run.jobs} == {"5"}
+    # the four (table, controller) searches and the rigid variants of C25, C47 (two each)
+    assert len(run.jobs) == (4 + 2 * 2) * 9 and {j.chapter for j in run.jobs} == {"5"}
 
 
 def test_run_studies_selects_the_declared_chapters(monkeypatch, tmp_path):

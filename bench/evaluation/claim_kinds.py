@@ -536,34 +536,45 @@ def _fluct_max(ch: Check, ix: Index, st: Mapping[str, Any]) -> float:
     return _reduce(fluct_rel(row(ix, run_id(ch["run"])), ch.get("params")), "max")
 
 
+#: ``b_at`` → the estimates of run b a comparison reads: θ̄ (default) or θ̂(0) (claim C22)
+B_AT = {"mean": "theta_mean_last", "start": "theta_hat_initial"}
+_B_AT: dict[str, Validator] = {"b_at": _choice(*B_AT)}
+
+
 @kind("theta_error_ratio", {"a": _run, "b": _run},
-      {"params_a": _by_params, "params_b": _by_params, "b_reduce": _choice("max", "min")})
+      {"params_a": _by_params, "params_b": _by_params, "b_reduce": _choice("max", "min"),
+       **_B_AT})
 def _theta_error_ratio(ch: Check, ix: Index, st: Mapping[str, Any]) -> float:
     """(max_i ε_i of a over params_a) / (max or min_i ε_i of b over params_b), ε at θ̄ (V10 c,
-    "better estimation")."""
+    "better estimation"); ``b_at = "start"`` reads b's ε at θ̂(0), |θ̂_i(0) − θ_i| / |θ_i|,
+    so that a = b asks whether a run's estimates ended nearer the plant's θ than they began."""
     a, b = row(ix, run_id(ch["a"])), row(ix, run_id(ch["b"]))
     return div(_reduce(eps(a, params=ch.get("params_a")), "max"),
-               _reduce(eps(b, params=ch.get("params_b")), ch.get("b_reduce", "max")))
+               _reduce(eps(b, B_AT[ch.get("b_at", "mean")], ch.get("params_b")),
+                       ch.get("b_reduce", "max")))
 
 
 @kind("estimate_gap", {"a": _run, "b": _run, "mode": _choice("same", "differ")},
-      {"params": _by_params, "among": _choice("all", "any")})
+      {"params": _by_params, "among": _choice("all", "any"), **_B_AT})
 def _estimate_gap(ch: Check, ix: Index, st: Mapping[str, Any]) -> float:
     """Two runs' mean estimates θ̄ compared (V11).
 
     ``same``: max_i |θ̄ᵃ_i − θ̄ᵇ_i| / |θ̄ᵇ_i|. ``differ``: z_i = |θ̄ᵃ_i − θ̄ᵇ_i| /
     max(0.05 |θ̄ᵇ_i|, 2 √(σ_a² + σ_b²)) with σ the detrended std over the last second, so that
     z > 1 means "more than 5 % and more than 2σ apart"; the smallest z over the parameters
-    (``among = "all"``) or the largest (``"any"``: at least one differs).
+    (``among = "all"``) or the largest (``"any"``: at least one differs). ``b_at = "start"``
+    puts b's initial estimates θ̂ᵇ(0) in place of θ̄ᵇ, with σ_b = 0 (a fixed value): with
+    a = b, whether the estimates ended away from where they started (claim C22).
     """
     a, b = row(ix, run_id(ch["a"])), row(ix, run_id(ch["b"]))
     p = ch.get("params")
-    ma, mb = _pick(vec(a, "theta_mean_last"), p), _pick(vec(b, "theta_mean_last"), p)
+    start = ch.get("b_at", "mean") == "start"
+    ma, mb = _pick(vec(a, "theta_mean_last"), p), _pick(vec(b, B_AT[ch.get("b_at", "mean")]), p)
     gap = np.abs(ma - mb)
     if ch["mode"] == "same":
         return _reduce(gap / np.abs(mb), "max")
     sa = _pick(vec(a, "theta_fluct_detrended"), p)
-    sb = _pick(vec(b, "theta_fluct_detrended"), p)
+    sb = np.zeros_like(sa) if start else _pick(vec(b, "theta_fluct_detrended"), p)
     z = gap / np.maximum(0.05 * np.abs(mb), 2.0 * np.sqrt(sa**2 + sb**2))
     return _reduce(z, "min" if ch.get("among", "all") == "all" else "max")
 

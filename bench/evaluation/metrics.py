@@ -18,6 +18,16 @@ Definitions (report order of coordinates, SI units, error e = desired − actual
 - ``chatter``: share of the power of the control signal above :data:`CHATTER_CUTOFF` Hz over
   t ≥ 1 s, per axis (see :func:`chattering_index`); a run *chatters* when it exceeds
   :data:`CHATTER_LEVEL` on some axis.
+- ``theta_hat_initial``: the estimates at t = 0, θ̂(0) (report order, physical sign; in
+  chapter 5 the §5.1 model values), so that a claim can compare where the estimates end with
+  where they started (claim C22);
+- ``rms_velocity_estimate_error``: RMS of the velocity the controller saw minus the true
+  one at the instant the input computed from it is applied, per controller coordinate, over
+  the samples the run has (see :func:`rms_velocity_estimate_error`; claim C23);
+- ``rms_sliding_first_1s``, ``rms_sliding_last_1s``: RMS of the sliding variable
+  r = ė + Λe over t < 1 s and over the last second, per controller coordinate, for the laws
+  with a slope Λ (the Slotine-Li family; a list of ``None`` for the others; see
+  :func:`sliding_variable`; claim T8).
 
 A run that diverged did not run its course, so none of its error metrics exists: they are
 ``None`` (empty in ``metrics.csv``, "diverged at t = … s" in the tables), never a number that
@@ -111,10 +121,59 @@ class Metrics:
     #: the SI units of the controller's inputs (rms_effort, chatter); empty for a run stored
     #: before they were recorded
     input_units: list[str]
+    theta_hat_initial: list[float | None]
+    rms_velocity_estimate_error: list[float | None]
+    rms_sliding_first_1s: list[float | None]
+    rms_sliding_last_1s: list[float | None]
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dictionary (JSON-ready)."""
         return asdict(self)
+
+
+def rms_velocity_estimate_error(qd_hat: np.ndarray, qd: np.ndarray, delay: int = 0) -> np.ndarray:
+    """RMS error of the velocity the controller saw, per controller coordinate [m/s or rad/s].
+
+    .. math::
+
+        E_{\\dot q, j} = \\sqrt{\\frac{1}{N - d} \\sum_{k=0}^{N-d-1}
+                          \\big(\\hat{\\dot q}_j(t_k) - \\dot q_j(t_{k+d})\\big)^2}
+
+    with :math:`\\hat{\\dot q}(t_k)` the observer's output at sample k, :math:`\\dot q` the
+    true velocity and :math:`d` the ``input_delay`` [samples]: the input computed from the
+    estimate of sample k is applied at :math:`t_{k+d}`, so the estimate is judged against the
+    velocity at that instant (report §5.2: numerical differentiation lags half an interval, the
+    computation delays the input, and the Kalman observer predicts the state one sample ahead,
+    for the instant the input is applied; comparing its prediction with :math:`\\dot q(t_k)`
+    would count the prediction as an error). Pairs with a non-finite value are left out; 0 for
+    the ideal observer without delay, nan without samples.
+    """
+    qd_hat, qd = np.asarray(qd_hat, dtype=float), np.asarray(qd, dtype=float)
+    m = max(len(qd) - delay, 0)
+    d = qd_hat[:m] - qd[delay:delay + m]
+    d = d[np.isfinite(d).all(1)]
+    return np.sqrt(np.mean(d**2, 0)) if len(d) else np.full(qd.shape[1], np.nan)
+
+
+def sliding_variable(q: np.ndarray, qd: np.ndarray, ref_q: np.ndarray, ref_qd: np.ndarray,
+                     Lam: float | np.ndarray) -> np.ndarray:
+    """The sliding variable of Slotine and Li's law (Tar §4.5.1, report eq. 2.6), T × n.
+
+    .. math::
+
+        r = \\dot e + \\Lambda e, \\qquad e = q_d - q
+
+    in the controller's coordinates, with the true state (not the observer's): the law's
+    :math:`s = \\dot q - \\dot q_r = -r` (``controllers/slotine_li.py``). Units: m/s or rad/s.
+    """
+    e = np.asarray(ref_q, dtype=float) - np.asarray(q, dtype=float)
+    ed = np.asarray(ref_qd, dtype=float) - np.asarray(qd, dtype=float)
+    return ed + np.broadcast_to(np.asarray(Lam, dtype=float), (e.shape[1],)) * e
+
+
+def _slope(config: dict[str, Any], controller: str) -> Any:
+    """The law's slope Λ from the run's configuration, or None for a law without one."""
+    return config.get(f"{controller}.Lambda")
 
 
 def detrended_std(t: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -139,7 +198,7 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
     ts = ep.config["control_period"]
     finite = np.isfinite(e).all(1)
     t, e, u, th = t[finite], e[finite], ep.u[finite], ep.theta[finite]
-    k, p = e.shape[1], th.shape[1]
+    k, p, n = e.shape[1], th.shape[1], ep.q.shape[1]
 
     def rms(a: np.ndarray) -> np.ndarray:
         return np.sqrt(np.mean(a**2, 0)) if len(a) else np.full(a.shape[1], np.nan)
@@ -160,8 +219,16 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
         est = {k: _clean(np.full(p, np.nan))
                for k in ("theta_fluct_detrended", "theta_mean_last", "theta_drift")}
     dv = ep.diverged
+    qd = ep.qd[finite]
+    lam = _slope(ep.config, ep.controller)
+    # r = ė + Λe of the laws with a slope Λ, an error metric (none for a diverged run)
+    r_first: list[float | None] = [None] * n
+    r_last: list[float | None] = [None] * n
+    if dv is None and lam is not None:
+        r = sliding_variable(ep.q[finite], qd, ep.ref_q[finite], ep.ref_qd[finite], lam)
+        r_first, r_last = _clean(rms(r[t < 1.0])), _clean(rms(r[last]))
     if dv is None:
-        n = ep.q.shape[1]  # J_e on the controlled axes (motor axes in chapter 5), W = I
+        # J_e on the controlled axes (motor axes in chapter 5), W = I
         errors: dict[str, Any] = dict(
             rms_error=_clean(rms(e)),
             max_error=_clean(np.max(np.abs(e), 0) if len(e) else np.full(k, np.nan)),
@@ -210,5 +277,11 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
         input_units=list(ep.input_units),
         theta_fluct_detrended=est["theta_fluct_detrended"],
         theta_mean_last=est["theta_mean_last"], theta_drift=est["theta_drift"],
+        theta_hat_initial=_clean(ep.theta[0] if len(ep.theta) else np.full(p, np.nan)),
+        # an error metric: none for a run that diverged (never a zero error)
+        rms_velocity_estimate_error=(_clean(rms_velocity_estimate_error(
+            ep.qd_hat, ep.qd, int(ep.config.get("input_delay", 0)))) if dv is None
+            else [None] * int(np.shape(ep.qd)[1] if np.ndim(ep.qd) == 2 else 0)),
+        rms_sliding_first_1s=r_first, rms_sliding_last_1s=r_last,
         **errors,
     )

@@ -5,6 +5,8 @@ E, G, H) and Tar's chapter 4. Each names its section, figures and chapter.
 from __future__ import annotations
 
 from bench.experiments.scenarios import REPORT_PAIR, chapter_note, scenario, sweep
+from bench.robots.xy_table import VALUES as XY_VALUES
+from bench.robots.xy_table import XY_GAMMA_INV
 
 # --- chapter 3: the RT robot --------------------------------------------------------------
 # The report's chapter-3 simulations are continuous-time (AT-Matlab). They are sampled here at
@@ -136,5 +138,81 @@ sweep("E3-lambda", "xy-exp-rigid-circle", "lambda", (5.0, 10.0, 20.0), ("kelly",
 # --- Tar's SVD tuning: gain and truncation sweeps (seed 000 §4.4-4.5) ---------------------
 sweep("T-svd-gamma", "rt-equivalent", "svd_gamma", (10.0, 50.0, 200.0),
       ("slotine_li_svd", "aid_svd"), (), chapter="tar", theta0_fraction=0.5)
+# The truncation level is max(ε_rel σ_max, svd_atol) (controllers/svd.py): with the RT robot's
+# svd_atol = 3 the relative thresholds below never decide it, so this sweep sets svd_atol = 0
+# and the relative threshold alone truncates (no run diverges; measured).
 sweep("T-svd-threshold", "rt-equivalent", "svd_threshold", (1e-4, 1e-3, 1e-2),
-      ("slotine_li_svd", "aid_svd"), (), chapter="tar", theta0_fraction=0.5)
+      ("slotine_li_svd", "aid_svd"), (), chapter="tar", theta0_fraction=0.5, svd_atol=0.0)
+
+# --- sampling rate and the chattering-limit variants (claims C25, C45, C47) ---------------
+# §5.5 / ch. 6 item 4: "a higher sample frequency will also result in a better tracking
+# accuracy" (C45). T_s = 8, 4, 2 ms on the rigid diagonal; the Kalman gain from the discrete
+# Riccati equation at every point, the 8-ms one included, since the report's fixed gains (App. F)
+# were designed for 8 ms only (bench/sim/observers.py). The chattering-limit variants of C25 and
+# C47 are runs of the study (bench/studies/tuning.py, CHATTER_VARIANTS), not sweeps.
+sweep("S-control-period", "xy-exp-rigid-diagonal", "control_period", (0.008, 0.004, 0.002),
+      REPORT_PAIR, (), chapter="5", kalman_gain="dare")
+
+# --- observer, adaptation off and exact estimates, for the new metrics (claims C18, C23, C29,
+# T8) ----------------------------------------------------------------------------------------
+# §4.4 and §5.4.1 (C18, C29): "the inputs of both controllers are similar, the reason must be
+# found in the adaptation": the same runs with the adaptation off (θ̂ fixed at its start), both
+# readings of §4.2's path (errata E5) in chapter 4 and the rigid diagonal in chapter 5.
+sweep("adapt-off-sim", "xy-sim", "adapt", (False,), REPORT_PAIR, ())
+sweep("adapt-off-sim-circle", "xy-sim-circle", "adapt", (False,), REPORT_PAIR, ())
+sweep("adapt-off-exp-diagonal", "xy-exp-rigid-diagonal", "adapt", (False,), REPORT_PAIR, ())
+# §5.2 (C23): "the above effects [of numerical differentiation] can be reduced by using a
+# Kalman observer": the rigid diagonal with the velocity from a filtered difference of the
+# encoder readings (its default 30 Hz cut-off) in place of the Kalman observer.
+sweep("observer-exp-diagonal", "xy-exp-rigid-diagonal", "observer", ("filtered_difference",),
+      REPORT_PAIR, ())
+# Tar §4.5.1 (T8): "in the case of exact parameter estimation r → 0" (as t → ∞): rt-equivalent
+# from the exact estimates (100 %) against the improper start of T1 (50 %), the Slotine-Li laws.
+sweep("T-exact-theta0", "rt-equivalent", "theta0_fraction", (0.5, 1.0),
+      ("slotine_li", "slotine_li_svd"), (), chapter="tar")
+
+# --- new sweeps for unchecked statements: feedback weight, adaptation gain, ω0, ideal sensing,
+# short path, disturbance with adaptation (claims C8, C15, C16, C37, C38, C43, C51, T11) ------
+# Each is a sweep, not a scenario, so that it runs only the controllers its claim names.
+# §4.2 (C15): "when using only end-effector feedback, instability could occur"; W_e = 0.6 is
+# the report's setting, 1.0 end-effector feedback only.
+sweep("C15-weight-ee", "xy-sim", "weight_ee", (0.6, 1.0), REPORT_PAIR, ())
+# §4.2 (C16): "the adaptation process must be slower than the control process to avoid
+# instabilities": §4.2's Γ⁻¹ (native units) × 1, × 10², × 10⁴.
+sweep("C16-gamma-sim", "xy-sim", "gamma_inv",
+      ((2.5e-7, 2.5e-8, 0.1, 0.01), (2.5e-5, 2.5e-6, 10.0, 1.0), (2.5e-3, 2.5e-4, 1000.0, 100.0)),
+      REPORT_PAIR, ())
+# §5.4.2 (C37): "the choice of the adaptation gain matrix is not important as long as the
+# adaptation process is slower": chapter 5's Γ⁻¹ (§4.2's, rescaled to linear units like the
+# robot's default, bench/robots/xy_table.py) × 0.5, × 1, × 2 on the flexible diagonal.
+_G5 = [float(g) / s for g, s in zip(XY_GAMMA_INV, (XY_VALUES.r_x**4, XY_VALUES.r_y**4,
+                                                   XY_VALUES.r_x**2, XY_VALUES.r_y**2),
+                                     strict=True)]
+sweep("C37-gamma-flex", "xy-exp-flex-diagonal", "gamma_inv",
+      tuple(tuple(f * g for g in _G5) for f in (0.5, 1.0, 2.0)), REPORT_PAIR, ())
+# §5.4.2 (C38): the x difference "because the chosen eigenfrequency of the controller of
+# R.Kelly is larger": both controllers at Slotine-Li's ω0x = 2.5·2π (ω0y = 4·2π as before).
+sweep("C38-equal-omega0", "xy-exp-flex-diagonal", "omega0",
+      ((2.5 * 2 * 3.141592653589793, _W_RIGID),),
+      REPORT_PAIR, ())
+# §5.5 / ch. 6 (C43): the fluctuations remaining after convergence are "caused by the
+# unmodelled dynamics and the measurement noise": the rigid diagonal with ideal sensing (true
+# state, no encoder quantisation, no observer), no input delay, no motor dynamics and no
+# harmonic friction. The 8-ms sampling and §5.1's model values stay.
+sweep("C43-ideal-exp-diagonal", "xy-exp-rigid-diagonal", "observer", ("ideal",), REPORT_PAIR,
+      (), acceleration="engine", input_delay=0, motor_dynamics=False, harmonic_friction=0.0)
+# App. H (C51): "errors in the speed estimation have greater influence on the estimation of
+# the parameters, in case of Slotine-Li": the 25 % diagonal with ideal sensing only.
+sweep("C51-ideal-exp-diagonal-25", "xy-exp-rigid-diagonal-25", "observer", ("ideal",),
+      REPORT_PAIR, (), acceleration="engine")
+# §3.2 (C8): van Gerwen's shorter path, the 0-1 s segment then r_d = 1 m, φ_d = π/2 held to
+# 1.4 s: "because the parameters didn't converge at this time interval, the desired trajectory
+# was enlarged".
+sweep("C8-short-path", "rt-equivalent", "duration", (1.4,), REPORT_PAIR, (),
+      trajectory="rt_pick_place_short")
+# Tar §4.5.3 (T11): the controllers assume the system is not "under permanent effects of
+# external perturbations": rt-disturbance with the adaptation on, from the exact estimates,
+# without and with the disturbance (F, M) = (20 N, 10 N m).
+sweep("T11-disturbance-adapt", "rt-disturbance", "disturbance", ((0.0, 0.0), (20.0, 10.0)),
+      ("kelly", "slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
+      adapt=True)

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from bench.robots.base import Robot, register_robot
-from bench.robots.trajectories import Array, Trajectory, trajectory
+from bench.robots.trajectories import Array, Trajectory, held, trajectory
 from bench.sim.perturbation import PlantLayout, bodies, elements, inertial_delta, theta_map
 from bench.sim.plant import MJCF_DIR, JointPlant, Plant, shared_model
 from controllers.model import FrictionColumn, PinocchioModel, RegressorModel, ThetaDef
@@ -128,7 +128,11 @@ class RTRobot(Robot):
 
     Params = RTRobotParams
     variants = tuple(SCENES)
-    trajectories: ClassVar[dict[str, Trajectory]] = {"rt_pick_place": rt_pick_place}
+    trajectories: ClassVar[dict[str, Trajectory]] = {
+        "rt_pick_place": rt_pick_place,
+        # van Gerwen's 1.4-s path (§3.2, claim C8): the 0-1 s segment, then held
+        "rt_pick_place_short": held(rt_pick_place, 1.0, "rt_pick_place_short",
+                                    "report 91.044 §3.2 (van Gerwen's 1.4-s path)")}
 
     @property
     def estimate_friction(self) -> bool:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from bench.errors import OutOfRangeError
+
 Array = NDArray[np.float64]
 TrajFn = Callable[[Array], tuple[Array, Array, Array]]
 
@@ -59,3 +61,25 @@ def cosine_path(
     xd = np.stack([amp * w * np.sin(ax), -sign_y * amp * w * np.sin(ay)], 1)
     xdd = np.stack([amp * w**2 * np.cos(ax), -sign_y * amp * w**2 * np.cos(ay)], 1)
     return x, xd, xdd
+
+
+def held(base: Trajectory, t_hold: float, name: str, source: str) -> Trajectory:
+    """``base`` up to ``t_hold`` [s], then its position at ``t_hold`` held (q̇_d = q̈_d = 0).
+
+    The path is smooth where ``base``'s velocity and acceleration vanish at ``t_hold`` (e.g.
+    the RT robot's ``rt_pick_place`` at 1 s, which van Gerwen's 1.4-s path held, report 91.044
+    §3.2, claim C8).
+
+    Raises:
+        OutOfRangeError: ``t_hold`` is not a finite time ≥ 0.
+    """
+    if not np.isfinite(t_hold) or t_hold < 0.0:
+        raise OutOfRangeError("t_hold", t_hold, "a finite time >= 0 s")
+
+    def fn(t: Array) -> tuple[Array, Array, Array]:
+        q, qd, qdd = base(np.minimum(t, t_hold))
+        moving = (t <= t_hold)[:, None]
+        return q, np.where(moving, qd, 0.0), np.where(moving, qdd, 0.0)
+
+    fn.__doc__ = f"{base.name} up to {t_hold:g} s, then its position there held."
+    return Trajectory(name, source, fn)

@@ -11,6 +11,8 @@
   feedback.
 - T4: RMS error ratio ``rt-motor-friction`` / ``rt-equivalent`` per controller, and the RMS
   motor errors on the experiment scenarios (from the main runs).
+- T7: T1's convergence time on the runs of the sweeps ``T-svd-gamma`` and ``T-svd-threshold``,
+  its max and min per sweep and SVD controller.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from bench.experiments.runid import RunId
-from bench.experiments.scenarios import get_scenario
+from bench.experiments.scenarios import SWEEPS, get_scenario
 from bench.results import load_run
 from bench.studies.registry import Job, Runner, study
 
@@ -69,6 +71,51 @@ def t1_study(folder: Path, runner: Runner) -> dict[str, Any]:
                      f"{' (diverged)' if r['diverged'] else ''}")
     out["table"] = "\n".join(lines)
     out["runs"] = [j.run_id for j in js]  # for the report's figures (T.3, T.4)
+    return out
+
+
+#: T7's sweeps (bench/experiments/seeds.py): the SVD tunings' γ and truncation threshold
+T7_SWEEPS = ("T-svd-gamma", "T-svd-threshold")
+
+
+def spread(times: list[float | None]) -> tuple[float | None, float | None]:
+    """``(max, min)`` of convergence times, None for never: the max is None when any run never
+    converged (an infinite time), the min when none converged."""
+    done = [x for x in times if x is not None]
+    return (max(done) if done and len(done) == len(times) else None,
+            min(done) if done else None)
+
+
+@study("T7-svd-sweeps", CHAPTER)
+def t7_study(folder: Path, runner: Runner) -> dict[str, Any]:
+    """Tar §4.5.1 (claim T7): T1's convergence time at every point of the sweeps T-svd-gamma
+    and T-svd-threshold, and its max and min per sweep and SVD controller (—: never converged).
+
+    The runs are the sweeps' own (the same jobs as the benchmark's, so taken from its cache);
+    a diverged run never converges. Results ``[sweep][controller]``: ``points`` (value,
+    t_conv [s], diverged), ``t_conv_max``, ``t_conv_min`` (:func:`spread`).
+    """
+    out: dict[str, Any] = {}
+    lines = [f"T7: time to |θ̂ − θ|/θ < {CONV_TOL:g} for good along the SVD sweeps"]
+    for name in T7_SWEEPS:
+        sw = SWEEPS[name]
+        out[name] = {}
+        for c in sw.controllers:
+            js = [Job(sw.run_id(v, c), {**sw.extra, sw.key: v}, chapter=sw.chapter)
+                  for v in sw.values]
+            points = []
+            for v, j, r in zip(sw.values, js, runner(js), strict=True):
+                tc = None
+                if not r["diverged"]:
+                    d = load_run(folder / "runs" / f"{j.run_id}.npz")
+                    tc = convergence_time(d["t"], d["theta"], d["theta_true"])
+                points.append({"value": v, "t_conv": tc, "diverged": r["diverged"]})
+            hi, lo = spread([p["t_conv"] for p in points])
+            out[name][c] = {"points": points, "t_conv_max": hi, "t_conv_min": lo}
+            lines.append(f"  {name:16s} {c:15s} " + ", ".join(
+                f"{sw.key}={p['value']:g}: {'never' if p['t_conv'] is None else p['t_conv']}"
+                for p in points))
+    out["table"] = "\n".join(lines)
     return out
 
 

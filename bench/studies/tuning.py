@@ -104,36 +104,76 @@ def tuning_study(folder: Path, runner: Runner) -> dict[str, Any]:
 
 CHATTER_HZ = (2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0)
 
+#: variants of the rigid-table search (claims C25, C47): name -> (table, configuration keys set
+#: on top of the scenario, the keys that name the point in the run id). ``rigid-no-unmodelled``
+#: switches off §5.3's unmodelled dynamics the plant has (motor/amplifier lag, harmonic
+#: friction); ``rigid-4ms-dare`` samples at T_s = 4 ms with the Kalman gain from the discrete
+#: Riccati equation (the report's fixed gains of App. F were designed for 8 ms; see
+#: bench/sim/observers.py, ``KalmanGain``), so the run id names only the sampling time.
+CHATTER_VARIANTS: dict[str, tuple[str, dict[str, Any], tuple[str, ...]]] = {
+    "rigid-no-unmodelled": ("rigid", {"motor_dynamics": False, "harmonic_friction": 0.0},
+                            ("motor_dynamics", "harmonic_friction")),
+    "rigid-4ms-dare": ("rigid", {"control_period": 0.004, "kalman_gain": "dare"},
+                       ("control_period",)),
+}
+
+
+def _chatter_limit(table: str, c: str, runner: Runner, overrides: dict[str, Any] | None = None,
+                   point: tuple[str, ...] = ()) -> dict[str, Any]:
+    """One chattering search over :data:`CHATTER_HZ` on ``xy-exp-<table>-diagonal``.
+
+    Returns ``{"limit_hz", "onset_hz", "rows"}``: the limit is the largest frequency below the
+    first chattering one (None: the lowest chatters), the onset that first chattering frequency
+    [Hz] (None: no frequency of the grid chatters, the onset lies above it). On the uniform grid
+    a resolved limit is the onset minus one step, so two onsets differ by as much as the two
+    limits; a limit at the grid's top is only a lower bound, an onset of None says so.
+    """
+    ov = overrides or {}
+    sc = f"xy-exp-{table}-diagonal"
+    js = [Job(RunId(sc, c, CHATTER, (("f", f), *((k, ov[k]) for k in point))),
+              {**ov, "omega0": [f * 2 * math.pi, 4 * 2 * math.pi]}, f"f0x={f}", CHAPTER)
+          for f in CHATTER_HZ]
+    rows = runner(js)
+    limit = onset = None
+    table_rows = []
+    for f, r in zip(CHATTER_HZ, rows, strict=True):
+        ch = r["diverged"] or (r["chatter"][0] or 0.0) > CHATTER_LEVEL
+        table_rows.append({"f0x_hz": f, "chatter": r["chatter"][0],
+                           "diverged": r["diverged"], "chattering": ch})
+        if ch:
+            onset = f
+            break
+        limit = f
+    return {"limit_hz": limit, "onset_hz": onset, "rows": table_rows}
+
+
+def _chatter_line(name: str, c: str, res: dict[str, Any]) -> str:
+    """One line of the study's text: the limit and each frequency's index."""
+    return f"  {name:5s} {c:12s} limit {res['limit_hz']} Hz: " + ", ".join(
+        f"{t['f0x_hz']:g}Hz={'div' if t['diverged'] else format(t['chatter'], '.3f')}"
+        for t in res["rows"])
+
 
 @study("chattering-limit", CHAPTER)
 def chattering_study(folder: Path, runner: Runner) -> dict[str, Any]:
-    """§5.4.2: the largest ω0x without chattering per controller, flexible and rigid table.
+    """§5.4.2: the largest ω0x without chattering per controller, flexible and rigid table,
+    and on the rigid table without the motor lag and harmonic friction and at T_s = 4 ms (§5.3,
+    §5.5; claims C25, C47). The onset is the first chattering ω0x/2π (—: none on the grid).
 
-    ω0y stays at 4·2π rad/s; a value chatters when the chattering index of u_x exceeds
-    :data:`CHATTER_LEVEL` or the run diverges. The limit is the largest value below the first
-    chattering one.
+    The variants are :data:`CHATTER_VARIANTS`. ω0y stays at 4·2π rad/s; a value chatters when
+    the chattering index of u_x exceeds :data:`CHATTER_LEVEL` or the run diverges. The limit is
+    the largest value below the first chattering one (the onset); results by
+    ``"<table or variant>/<controller>"``.
     """
     out: dict[str, Any] = {}
     lines = [f"chattering limit (index of u_x > {CHATTER_LEVEL:g} or diverged), diagonal path"]
     for table in ("flex", "rigid"):
-        sc = f"xy-exp-{table}-diagonal"
         for c in ("kelly", "slotine_li"):
-            js = [Job(RunId(sc, c, CHATTER, (("f", f),)),
-                      {"omega0": [f * 2 * math.pi, 4 * 2 * math.pi]}, f"f0x={f}", CHAPTER)
-                  for f in CHATTER_HZ]
-            rows = runner(js)
-            limit = None
-            table_rows = []
-            for f, r in zip(CHATTER_HZ, rows, strict=True):
-                ch = r["diverged"] or (r["chatter"][0] or 0.0) > CHATTER_LEVEL
-                table_rows.append({"f0x_hz": f, "chatter": r["chatter"][0],
-                                   "diverged": r["diverged"], "chattering": ch})
-                if ch:
-                    break
-                limit = f
-            out[f"{table}/{c}"] = {"limit_hz": limit, "rows": table_rows}
-            lines.append(f"  {table:5s} {c:12s} limit {limit} Hz: " + ", ".join(
-                f"{t['f0x_hz']:g}Hz={'div' if t['diverged'] else format(t['chatter'], '.3f')}"
-                for t in table_rows))
+            out[f"{table}/{c}"] = res = _chatter_limit(table, c, runner)
+            lines.append(_chatter_line(table, c, res))
+    for name, (table, ov, point) in CHATTER_VARIANTS.items():
+        for c in ("kelly", "slotine_li"):
+            out[f"{name}/{c}"] = res = _chatter_limit(table, c, runner, ov, point)
+            lines.append(_chatter_line(name, c, res))
     out["table"] = "\n".join(lines)
     return out
