@@ -42,10 +42,6 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-import bench.studies.arms  # registers the arms study
-import bench.studies.optimize  # registers the fair-tuning studies (make bench)
-import bench.studies.tar  # registers Tar's studies
-import bench.studies.tuning  # registers the tuning studies
 from bench.errors import ConfigError, OutOfRangeError, UnknownNameError
 from bench.experiments.scenarios import SCENARIOS, SWEEPS, get_scenario
 from bench.paths import PathError, output_dir
@@ -69,7 +65,10 @@ from bench.results import (
     write_run,
     write_versions,
 )
+from bench.studies import register_all
 from bench.studies.registry import STUDIES, Job, Runner
+
+register_all()  # every study of the benchmark (bench/studies/__init__.py)
 
 #: the summary files of a results folder, regenerated from the runs by every :func:`run_suite`
 SUMMARIES = ("metrics.json", "metrics.csv", "claims.json", "studies.json", "versions.json",
@@ -483,8 +482,9 @@ def write_outputs(folder: Path, rows: list[dict[str, Any]], studies: dict[str, A
     from bench.reporting.mc_figures import robustness_figures
     from bench.reporting.report import write_report
     from bench.reporting.sensitivity import sensitivity_figures
+    from bench.studies.tar import t3_t4_table
 
-    studies = {**studies, "T3-T4": bench.studies.tar.t3_t4_table(rows)}
+    studies = {**studies, "T3-T4": t3_t4_table(rows)}
     write_json(folder / "studies.json", studies)
     figs = make_figures(folder, rows + study_rows(folder, studies, rows), quiet)
     figs += sensitivity_figures(folder, rows)  # Figs. S.1-S.3 of the X-* sweeps (chapter 5)

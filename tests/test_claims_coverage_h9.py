@@ -249,6 +249,8 @@ def test_new_claims_name_registered_runs():
     registered |= {str(s.run_id(c)) for s in SCENARIOS.values() for c in CONTROLLERS}
     for cid in NEW:
         for ch in CLAIMS[cid]["checks"]:
+            if ch["kind"] == "study":  # D_u (V21) reads a study, not runs
+                continue
             tables = _run_tables(ch)
             assert tables, (cid, ch["text"])
             for tb in tables:
@@ -257,7 +259,8 @@ def test_new_claims_name_registered_runs():
 
 def test_new_claims_use_their_phrases():
     phrases = {cid: {ch["phrase"] for ch in CLAIMS[cid]["checks"]} for cid in NEW}
-    assert phrases == {"C18": {"V1", "V2"}, "C29": {"V1", "V2"}, "C22": {"V11", "V2"},
+    assert phrases == {"C18": {"V1", "V2", "V21"}, "C29": {"V1", "V2", "V21"},
+                       "C22": {"V11", "V2"},
                        "C23": {"V2"}, "T8": {"V22"}}
     for cid in ("C18", "C29"):  # the inputs "similar": V1 on each axis's RMS input
         eff = [ch for ch in CLAIMS[cid]["checks"] if ch.get("metric") == "rms_effort"]
@@ -268,7 +271,7 @@ def _synthetic_rows(scale: float) -> list[dict[str, Any]]:
     """Rows for every run the new claims read: equal inputs; Slotine-Li's errors and
     r-metrics ×``scale`` in the sweeps' runs and ×1.5 ``scale`` in the scenarios' own."""
     runs = {str(C.run_id(tb)): tb for cid in NEW for ch in CLAIMS[cid]["checks"]
-            for tb in _run_tables(ch)}
+            if ch["kind"] != "study" for tb in _run_tables(ch)}
     rows = []
     for rid, tb in runs.items():
         f = (scale * (1.0 if "sweep" in tb else 1.5)) if tb["controller"] == S else 1.0
@@ -281,20 +284,27 @@ def _synthetic_rows(scale: float) -> list[dict[str, Any]]:
     return rows
 
 
+#: the input-difference studies' D_u (C18, C29's V21 checks): equal inputs
+STUDIES = {"input-difference-4": {p: {"D_u": {"x": 0.0, "y": 0.0}}
+                                  for p in ("xy-sim", "xy-sim-circle")},
+           "input-difference-5": {"xy-exp-rigid-diagonal": {"D_u": {"x_motor": 0.0,
+                                                                    "y_motor": 0.0}}}}
+
+
 def test_new_claims_evaluate_on_synthetic_rows():
     """Every check of the new claims is measured (a number and a verdict) on synthetic rows."""
     for scale in (1.0, 2.0):
-        out = C.evaluate_claims(_synthetic_rows(scale), {}, [CLAIMS[c] for c in NEW])
+        out = C.evaluate_claims(_synthetic_rows(scale), STUDIES, [CLAIMS[c] for c in NEW])
         for c in out:
             for x in c["checks"]:
                 assert isinstance(x["holds"], bool) and not math.isnan(x["value"]), (c["id"], x)
     # equal inputs, equal errors without adaptation (K/SL = 1 against 1/1.5 with it) and
     # estimates that moved from the start toward the plant: C22 and C29 reproduced
-    out = {c["id"]: c for c in C.evaluate_claims(_synthetic_rows(1.0), {},
+    out = {c["id"]: c for c in C.evaluate_claims(_synthetic_rows(1.0), STUDIES,
                                                   [CLAIMS[c] for c in NEW])}
     assert out["C22"]["verdict"] == out["C29"]["verdict"] == "reproduced"
     # without adaptation Slotine-Li twice as good (K/SL = 0.5): C29's V1 fails
-    out = {c["id"]: c for c in C.evaluate_claims(_synthetic_rows(2.0), {},
+    out = {c["id"]: c for c in C.evaluate_claims(_synthetic_rows(2.0), STUDIES,
                                                   [CLAIMS[c] for c in NEW])}
     off = [x for x in out["C29"]["checks"] if "adaptation off" in x["text"] and x["kind"] == "ratio"]
     assert off and off[0]["value"] == pytest.approx(0.5) and off[0]["holds"] is False

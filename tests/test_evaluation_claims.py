@@ -785,7 +785,7 @@ def _full_benchmark(seed: int = 0) -> Lab:
             "rms_error_after_0p5s", "rms_error_first_1s", "rms_error_last_1s",
             "rms_error_0p15_0p35s", "rms_error_0p25_0p5s", "rms_error_0p5_0p75s", "rms_effort",
             "rms_effort_0p15_0p35s", "chatter", "rms_velocity_estimate_error",
-            "rms_sliding_first_1s", "rms_sliding_last_1s")}
+            "rms_sliding_first_1s", "rms_sliding_last_1s", "hf_theta", "hf_measure")}
         lab.row(run, **errs,
             J_e=rng.uniform(0.1, 1.0), theta_mean_last=[t * rng.uniform(0.5, 1.5) for t in th],
             theta_drift=some(5, 0.0, 0.05), theta_fluct_detrended=some(5, 0.01, 0.1),

@@ -27,7 +27,14 @@ Definitions (report order of coordinates, SI units, error e = desired − actual
 - ``rms_sliding_first_1s``, ``rms_sliding_last_1s``: RMS of the sliding variable
   r = ė + Λe over t < 1 s and over the last second, per controller coordinate, for the laws
   with a slope Λ (the Slotine-Li family; a list of ``None`` for the others; see
-  :func:`sliding_variable`; claim T8).
+  :func:`sliding_variable`; claim T8);
+- ``hf_theta``: the high-frequency share of each estimate θ̂_i over t ≥ 1 s (the share of
+  its linearly detrended variance above :data:`HF_CUTOFF`, see :func:`hf_share`; claim C35);
+- ``hf_measure``: the same share of the law's accuracy measure, per controller coordinate:
+  Kelly's filtered v (replayed from the stored series, :func:`kelly_measure`) or the sliding
+  variable s of the laws with a slope Λ (:func:`sliding_variable`), both as the law saw them
+  (observer's state, the reference of its instant); a list of ``None`` for the other laws and
+  for a run that diverged (claims C14, C35).
 
 A run that diverged did not run its course, so none of its error metrics exists: they are
 ``None`` (empty in ``metrics.csv``, "diverged at t = … s" in the tables), never a number that
@@ -44,6 +51,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from scipy import signal
 
 from bench.sim.episode import Episode
 
@@ -52,6 +60,17 @@ from bench.sim.episode import Episode
 CHATTER_CUTOFF = 20.0
 #: chattering threshold on the index: 2 % of the input power above the cut-off
 CHATTER_LEVEL = 0.02
+#: cut-off of the high-frequency share of estimates and accuracy measures [Hz] (claims C14,
+#: C35), fixed from the set-up before any result was looked at: every path has a 1 Hz
+#: fundamental (``rt_pick_place``'s 2πt in bench/robots/rt_robot.py, ``cosine_path`` with
+#: f = 1 Hz in bench/robots/xy_table.py), and the regressor's products of the path's signals
+#: put the tracking content of θ̂, v and s at it and its first harmonics (2–3 Hz); the loops'
+#: design eigenfrequencies are at most 4 Hz (§5.3: ω0 = 2π · 4 rad/s; chapter 3: √K_p =
+#: 10 rad/s ≈ 1.6 Hz) and Kelly's filter poles λ = 10–25 1/s lie at 1.6–4 Hz. 5 Hz is above
+#: all of these, in the band where the first-order filter (eq. 2.3) attenuates (the seed's
+#: reason, §3.5 and §5.4.1), and well below the 62.5 Hz Nyquist rate of 8 ms (the seed's 5-s
+#: plots at 8 ms resolve 0.2–62.5 Hz)
+HF_CUTOFF = 5.0
 
 
 def _clean(a: np.ndarray) -> list[float | None]:
@@ -125,6 +144,8 @@ class Metrics:
     rms_velocity_estimate_error: list[float | None]
     rms_sliding_first_1s: list[float | None]
     rms_sliding_last_1s: list[float | None]
+    hf_theta: list[float | None]
+    hf_measure: list[float | None]
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dictionary (JSON-ready)."""
@@ -163,12 +184,106 @@ def sliding_variable(q: np.ndarray, qd: np.ndarray, ref_q: np.ndarray, ref_qd: n
 
         r = \\dot e + \\Lambda e, \\qquad e = q_d - q
 
-    in the controller's coordinates, with the true state (not the observer's): the law's
+    in the controller's coordinates, of the state given (:func:`compute`'s ``rms_sliding_*``:
+    the true state; :func:`accuracy_measure`: the observer's, as the law saw it): the law's
     :math:`s = \\dot q - \\dot q_r = -r` (``controllers/slotine_li.py``). Units: m/s or rad/s.
     """
     e = np.asarray(ref_q, dtype=float) - np.asarray(q, dtype=float)
     ed = np.asarray(ref_qd, dtype=float) - np.asarray(qd, dtype=float)
     return ed + np.broadcast_to(np.asarray(Lam, dtype=float), (e.shape[1],)) * e
+
+
+def hf_share(x: np.ndarray, ts: float, cutoff: float = HF_CUTOFF) -> np.ndarray:
+    """Share of each column's detrended variance above ``cutoff`` [Hz], in [0, 1].
+
+    .. math::
+
+        h = \\frac{\\sum_{f_k > f_c} P(f_k)}{\\sum_{f_k > 0} P(f_k)}
+
+    with :math:`P` the periodogram (``scipy.signal.periodogram``, Hann window) of the column
+    after removing its least-squares line, sampled at :math:`T_s`: a still-converging estimate
+    (a trend) is not high-frequency content, and the window keeps the leakage of a slow curve
+    from reaching the band above :math:`f_c`. nan for a column without variation (a constant
+    estimate, the adaptation off) or with fewer than 8 samples.
+    """
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 2 or x.shape[0] < 8:
+        return np.full(x.shape[1] if x.ndim == 2 else 1, np.nan)
+    f, P = signal.periodogram(x, fs=1.0 / ts, window="hann", detrend="linear", axis=0)
+    tot, hi = P[f > 0].sum(0), P[f > cutoff].sum(0)
+    # a column that is a line up to rounding has no spectrum to share
+    flat = np.std(signal.detrend(x, axis=0), 0) <= 1e-12 * np.max(np.abs(x), 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(flat | (tot <= 0), np.nan, hi / tot)
+
+
+def kelly_measure(q_hat: np.ndarray, qd_hat: np.ndarray, ref_q: np.ndarray, ref_qd: np.ndarray,
+                  qd0: np.ndarray, kv: Any, kp: Any, lam: float, ts: float) -> np.ndarray:
+    """Kelly's filtered accuracy measure v as the sampled law computed it, T × n [m/s or rad/s].
+
+    The filter (2.3) realised through :math:`w = v + \\dot q_e` (errata E8,
+    ``controllers/kelly.py``) and advanced by the loop's Euler step (bench/sim/loop.py):
+
+    .. math::
+
+        v_k = w_k - \\dot q_{e,k}, \\qquad
+        w_{k+1} = w_k + T_s(-\\lambda v_k - K_v \\dot q_{e,k} - K_p q_{e,k})
+                = (1 - \\lambda T_s) w_k + T_s\\big((\\lambda - K_v)\\dot q_{e,k}
+                  - K_p q_{e,k}\\big)
+
+    with :math:`q_e = q_d - \\hat q`, :math:`\\dot q_e = \\dot q_d - \\hat{\\dot q}` of
+    what the law saw at sample k and :math:`w_0 = \\dot q_{d,0} - \\dot q(0)` (the law starts
+    from the plant's true velocity, ``Kelly.initial_state``).
+
+    Args:
+        q_hat, qd_hat: the state the law saw (T × n).
+        ref_q, ref_qd: the reference the law saw (T × n).
+        qd0: the plant's true initial velocity (n,).
+        kv, kp: the gains K_v [1/s], K_p [1/s²] (a number or one per axis).
+        lam: the filter pole λ [1/s].
+        ts: the control period T_s [s].
+    """
+    qe = np.asarray(ref_q, dtype=float) - np.asarray(q_hat, dtype=float)
+    qde = np.asarray(ref_qd, dtype=float) - np.asarray(qd_hat, dtype=float)
+    n = qe.shape[1]
+    kv_, kp_ = (np.broadcast_to(np.asarray(g, dtype=float), (n,)) for g in (kv, kp))
+    c = 1.0 - float(lam) * ts
+    drive = ts * ((float(lam) - kv_) * qde - kp_ * qe)
+    w0 = np.asarray(ref_qd, dtype=float)[0] - np.asarray(qd0, dtype=float)
+    # w_{k+1} = c w_k + drive_k, i.e. y_k = c y_{k-1} + drive_k with y_{-1} = w_0
+    w_next = signal.lfilter([1.0], [1.0, -c], drive, axis=0, zi=(c * w0)[None, :])[0]
+    w = np.vstack([w0[None, :], w_next[:-1]])
+    return np.asarray(w - qde)
+
+
+def look_ahead(config: dict[str, Any]) -> int:
+    """Samples the observer's estimate lies ahead of the measurement: 1 for the Kalman
+    predictor (§5.2, ``bench.experiments.episode.make_sensing``), else 0. The law at sample k
+    sees the reference of sample k + look-ahead."""
+    return 1 if config.get("observer") == "kalman" else 0
+
+
+def accuracy_measure(ep: Episode) -> tuple[np.ndarray, np.ndarray] | None:
+    """The times and the accuracy measure the law adapted on, as it saw it: Kelly's v
+    (:func:`kelly_measure`) or the sliding variable of a law with a slope Λ
+    (:func:`sliding_variable`); ``None`` for another law or a configuration without the gains.
+    The last look-ahead samples, whose reference the record does not hold, are left out."""
+    cfg, c = ep.config, ep.controller
+    a = look_ahead(cfg)
+    m = len(ep.t) - a
+    if m < 1:
+        return None
+    qh, qdh, rq, rqd = ep.q_hat[:m], ep.qd_hat[:m], ep.ref_q[a:a + m], ep.ref_qd[a:a + m]
+    if c == "kelly":
+        kv, kp, lam = (cfg.get(f"kelly.{k}") for k in ("kv", "kp", "lambda"))
+        if kv is None or kp is None or lam is None:
+            return None
+        return ep.t[:m], kelly_measure(qh, qdh, rq, rqd, ep.qd[0], kv, kp, float(lam),
+                                       cfg["control_period"])
+    lam_s = _slope(cfg, c)
+    if lam_s is None:
+        return None
+    return ep.t[:m], sliding_variable(qh, qdh, rq, rqd, lam_s)
 
 
 def _slope(config: dict[str, Any], controller: str) -> Any:
@@ -227,6 +342,11 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
     if dv is None and lam is not None:
         r = sliding_variable(ep.q[finite], qd, ep.ref_q[finite], ep.ref_qd[finite], lam)
         r_first, r_last = _clean(rms(r[t < 1.0])), _clean(rms(r[last]))
+    hf_meas: list[float | None] = [None] * n
+    measure = accuracy_measure(ep) if dv is None else None
+    if measure is not None:
+        tm, vm = measure
+        hf_meas = _clean(hf_share(vm[tm >= 1.0], ts))
     if dv is None:
         # J_e on the controlled axes (motor axes in chapter 5), W = I
         errors: dict[str, Any] = dict(
@@ -283,5 +403,7 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
             ep.qd_hat, ep.qd, int(ep.config.get("input_delay", 0)))) if dv is None
             else [None] * int(np.shape(ep.qd)[1] if np.ndim(ep.qd) == 2 else 0)),
         rms_sliding_first_1s=r_first, rms_sliding_last_1s=r_last,
+        hf_theta=_clean(hf_share(th[t >= 1.0], ts) if p else np.zeros(0)),
+        hf_measure=hf_meas,
         **errors,
     )

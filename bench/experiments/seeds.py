@@ -216,3 +216,15 @@ sweep("C8-short-path", "rt-equivalent", "duration", (1.4,), REPORT_PAIR, (),
 sweep("T11-disturbance-adapt", "rt-disturbance", "disturbance", ((0.0, 0.0), (20.0, 10.0)),
       ("kelly", "slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
       adapt=True)
+
+# --- the differencing interval of the speed estimate (claim C24) -----------------------------
+# §5.2 (C24): numerical differentiation magnifies the measurement (quantisation) errors by
+# 1/interval and lags half an interval, "from this we can conclude that there is an optimal
+# time interval". The project's difference (bench/sim/observers.py, FilteredDifference) has one
+# sample's interval and a first-order lag of cut-off f_c, whose delay T_s(1 − α)/α
+# (α = 1 − exp(−2π f_c T_s)) plus the difference's T_s/2 equals the half-interval delay k T_s/2
+# of a k-sample difference at f_c ≈ 20, 10, 5 Hz for k = 2, 4, 8 (8.6, 16.2, 32 ms against 8,
+# 16, 32 ms at T_s = 8 ms); 1e4 Hz is the plain one-sample difference (α = 1 to machine
+# precision, k = 1). Kelly only, on the rigid diagonal, shortened to 2 s.
+sweep("C24-diff-interval", "xy-exp-rigid-diagonal", "diff_cutoff", (1e4, 20.0, 10.0, 5.0),
+      ("kelly",), (), observer="filtered_difference", duration=2.0)

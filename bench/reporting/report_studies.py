@@ -83,10 +83,10 @@ def _rows_table(rows: list[Mapping[str, Any]]) -> list[str]:
 
 def description(name: str) -> str:
     """The registered study's one-line description (its function's docstring), or ``""``."""
-    import bench.studies.arms
-    import bench.studies.tar
-    import bench.studies.tuning  # noqa: F401  (the registered studies)
+    from bench.studies import register_all
     from bench.studies.registry import STUDIES
+
+    register_all()
 
     st = STUDIES.get(name)
     doc = (st.fn.__doc__ or "") if st is not None else ""

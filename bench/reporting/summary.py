@@ -69,12 +69,11 @@ def claim_chapter(claim: Mapping[str, Any]) -> str:
     The runs are those of :func:`bench.mc.claims.claim_runs` (each in its sweep's chapter,
     else its scenario's); a check of kind ``study`` counts its study's declared chapter.
     """
-    import bench.studies.arms
-    import bench.studies.optimize
-    import bench.studies.tar
-    import bench.studies.tuning  # noqa: F401  (the studies register themselves)
     from bench.mc.claims import chapter_of, claim_runs
+    from bench.studies import register_all
     from bench.studies.registry import STUDIES
+
+    register_all()
 
     named = [chapter_of(r) for r in claim_runs(dict(claim))]
     named += [STUDIES[c["study"]].chapter for c in claim.get("checks", [])

@@ -7,6 +7,10 @@
 - T2: along closed-loop runs at 1 ms, d/dt(½ rᵀHr) (finite differences) against
   −rᵀK_D r − rᵀYp̃ (eq. 4.5.10); reported as the RMS residual relative to the RMS of the
   right-hand side.
+- T9, T10 (in T2's replay): V23 of docs/claims_inventory.md §1.2, "kept at bay": V(t) =
+  ½ rᵀHr (S for the integrating laws) never exceeds max(V(0), ½ λ_max(H) (sup|Yp̃| /
+  λ_min(K_D))²), on T2's runs and on the integrating laws' rt-disturbance runs (with the
+  disturbance force in the linear term).
 - T3: mean |e| over the last second of ``rt-disturbance`` with and without integrating
   feedback.
 - T4: RMS error ratio ``rt-motor-friction`` / ``rt-equivalent`` per controller, and the RMS
@@ -119,44 +123,150 @@ def t7_study(folder: Path, runner: Runner) -> dict[str, Any]:
     return out
 
 
+def bay_bound(V: np.ndarray, h_max: float, w_norm: np.ndarray, kd_min: float) -> float:
+    """The bound of V23 (docs/claims_inventory.md §1.2, from eq. 4.5.10) [J].
+
+    From dV/dt = −rᵀK_D r − rᵀw (w = Yp̃, plus a disturbance force where there is one), V =
+    ½ rᵀHr can grow only while |r| < |w| / λ_min(K_D), so it never exceeds
+
+        max(V(0), ½ λ_max(H) · (sup_t |w| / λ_min(K_D))²).
+
+    Args:
+        V: the metric ½ rᵀHr along the run [J] (first sample: V(0)).
+        h_max: λ_max(H), the largest eigenvalue of H(q, p) along the run [kg, kg m²].
+        w_norm: |w(t)| along the run [N, N m] (mixed units, as |Yp̃| in the seed).
+        kd_min: λ_min(K_D), the smallest (diagonal) feedback gain.
+    """
+    return float(max(V[0], 0.5 * h_max * (float(np.max(w_norm)) / kd_min) ** 2))
+
+
+def bay_ratio(V: np.ndarray, bound: float) -> float:
+    """max_t V(t) / bound: V23 holds when it is ≤ 1 (V ≡ 0 under a zero bound: 0; V > 0
+    under a zero bound: ∞)."""
+    top = float(np.max(V))
+    if bound > 0.0:
+        return top / bound
+    return 0.0 if top <= 0.0 else float("inf")
+
+
+def _replay(folder: Path, job: Job, scenario: str) -> dict[str, Any]:
+    """Replay a stored run of a T2 controller: at every sample W = ½ rᵀHr, the right-hand
+    side of (4.5.10), |w| with w = Yp̃ + d (d the plant's constant disturbance force, zero
+    when there is none) and λ_max(H); then T2's residual, the residual of the identity with d
+    (dW/dt = −rᵀK_D r − rᵀw) and V23's bound (:func:`bay_bound`).
+
+    The integrating laws use S and v̆ (controllers/slotine_li_int.py); the controller state is
+    replayed as in T2 (Euler over a control period, the estimates reset to the stored θ̂).
+    """
+    from bench.experiments.episode import make_controller, make_robot
+    from controllers.diagnostics import t2_residual, t2_sides
+
+    c = job.controller
+    d = load_run(folder / "runs" / f"{job.run_id}.npz")
+    cfg = get_scenario(scenario).effective(job.overrides, c)
+    ctrl: Any = make_controller(c, cfg)  # a T2 law: kd, Lam or metric (S, v̆, dv̆/dt)
+    robot = make_robot(cfg)
+    rq, rqd, rqdd = robot.reference(d["t"])
+    th_true = robot.theta_true()
+    dist = robot.disturbance()
+    force = np.zeros(ctrl.n) if dist is None else np.asarray(dist, dtype=float)
+    x = ctrl.initial_state(d["q"][0], d["qd"][0], rq[0], rqd[0])
+    N = len(d["t"])
+    W, rhs, rhs_d, fb, w_norm, h_max = (np.zeros(N) for _ in range(6))
+    ts = cfg["control_period"]
+    for k in range(N):
+        q, qd = d["q"][k], d["qd"][k]
+        W[k], rhs[k] = t2_sides(ctrl, th_true, q, qd, rq[k], rqd[k], rqdd[k], x)
+        if getattr(ctrl, "integrating", False):
+            r, v, vd = ctrl.metric(q, qd, rq[k], rqd[k], rqdd[k], x)  # (S, v̆, dv̆/dt)
+        else:
+            v, vd = rqd[k] + ctrl.Lam * (rq[k] - q), rqdd[k] + ctrl.Lam * (rqd[k] - qd)
+            r = v - qd
+        w = ctrl.model.Y(q, qd, v, vd) @ (ctrl.theta_hat(x) - th_true) + force
+        w_norm[k] = float(np.linalg.norm(w))
+        rhs_d[k] = rhs[k] - float(r @ force)
+        fb[k] = float(r @ (ctrl.kd * r))
+        h_max[k] = float(np.linalg.eigvalsh(ctrl.model.H(q, th_true))[-1])
+        # replay the controller state (the stored θ̂ and the extra states)
+        _, xd = ctrl.law(d["t"][k], q, qd, None if not ctrl.needs_acceleration
+                         else np.zeros(2), rq[k], rqd[k], rqdd[k], x)
+        x = x + ts * xd
+        x[: ctrl.p] = d["theta"][min(k + 1, N - 1)]
+    sl = slice(5, -5)
+
+    def rel(res: np.ndarray, ref: np.ndarray) -> float | None:
+        """RMS(res) / RMS(ref) inside the run (None: ref ≡ 0)."""
+        den = float(np.sqrt(np.mean(ref[sl] ** 2)))
+        return float(np.sqrt(np.mean(res[sl] ** 2))) / den if den > 0.0 else None
+
+    _, res = t2_residual(d["t"], W, rhs)
+    _, res_d = t2_residual(d["t"], W, rhs_d)
+    kd_min = float(np.min(ctrl.kd))
+    bound = bay_bound(W, float(np.max(h_max)), w_norm, kd_min)
+    ratio = bay_ratio(W, bound)
+    return {"rel_residual": rel(res, rhs), "rel_residual_d": rel(res_d, rhs_d),
+            "residual_d_vs_feedback": rel(res_d, fb),
+            "V0": float(W[0]), "V_max": float(np.max(W)), "sup_w": float(np.max(w_norm)),
+            "lam_max_H": float(np.max(h_max)), "kd_min": kd_min, "bound": bound,
+            "bay_ratio": ratio if np.isfinite(ratio) else None}
+
+
+def _g(x: float | None) -> str:
+    """A value of the study's text, to 3 significant digits (None: —)."""
+    return "—" if x is None else format(x, ".3g")
+
+
+#: T10's runs under the disturbance: the integrating laws on rt-disturbance (their own runs)
+BAY_DISTURBED = ("slotine_li_int", "slotine_li_int_svd")
+
+
 @study("T2-identity", CHAPTER)
 def t2_study(folder: Path, runner: Runner) -> dict[str, Any]:
-    """The identity (4.5.10) along runs of the Slotine-Li family."""
+    """The identity (4.5.10) along runs of the Slotine-Li family, and the bound V23 on
+    V = ½ rᵀHr (S for the integrating laws) that "kept at bay" promises (claims T2, T9, T10).
+
+    Per controller on rt-equivalent (50 % start): ``rel_residual`` (T2: RMS(dW/dt − rhs) /
+    RMS(rhs)), ``V0``, ``V_max`` [J], ``sup_w`` (sup |Yp̃|), ``lam_max_H``, ``kd_min``,
+    ``bound`` [J] and ``bay_ratio`` = V_max / bound (V23: ≤ 1; None: the run diverged).
+    ``rt-disturbance``: the same for the integrating laws' own rt-disturbance runs, with the
+    disturbance force d in w = Yp̃ + d ("the disturbance is only its linear function",
+    Tar §4.5.2), ``rel_residual_d``, the residual of the identity with d relative to its
+    right-hand side, and ``residual_d_vs_feedback``, the same residual relative to RMS(SᵀK_D S)
+    (under a constant d the two terms of the right-hand side nearly cancel).
+    """
     import controllers  # noqa: F401
-    from bench.experiments.episode import make_controller, make_robot
-    from controllers.diagnostics import T2_CONTROLLERS, t2_residual, t2_sides
+    from controllers.diagnostics import T2_CONTROLLERS
 
     out: dict[str, Any] = {}
-    lines = [f"T2: RMS(dW/dt − rhs) / RMS(rhs) along {BASE} (1 ms, 50 % start)"]
+    lines = [f"T2: RMS(dW/dt − rhs) / RMS(rhs) along {BASE} (1 ms, 50 % start); "
+             "V23: max V / max(V(0), ½ λ_max(H) (sup|w| / λ_min(K_D))²)"]
     js = _jobs("T2", T2_CONTROLLERS)
     rows = runner(js)
     for j, r in zip(js, rows, strict=True):
         c = j.controller
         if r["diverged"]:
-            out[c] = {"rel_residual": None}
+            out[c] = {"rel_residual": None, "bay_ratio": None}
             continue
-        d = load_run(folder / "runs" / f"{j.run_id}.npz")
-        cfg = get_scenario(BASE).effective(j.overrides, c)
-        ctrl = make_controller(c, cfg)
-        robot = make_robot(cfg)
-        rq, rqd, rqdd = robot.reference(d["t"])
-        th_true = robot.theta_true()
-        x = ctrl.initial_state(d["q"][0], d["qd"][0], rq[0], rqd[0])
-        W, rhs = np.zeros(len(d["t"])), np.zeros(len(d["t"]))
-        ts = cfg["control_period"]
-        for k in range(len(d["t"])):
-            W[k], rhs[k] = t2_sides(ctrl, th_true, d["q"][k], d["qd"][k], rq[k], rqd[k],
-                                    rqdd[k], x)
-            # replay the controller state (the stored θ̂ and the extra states)
-            _, xd = ctrl.law(d["t"][k], d["q"][k], d["qd"][k], None if not ctrl.needs_acceleration
-                             else np.zeros(2), rq[k], rqd[k], rqdd[k], x)
-            x = x + ts * xd
-            x[: ctrl.p] = d["theta"][min(k + 1, len(d["t"]) - 1)]
-        _, res = t2_residual(d["t"], W, rhs)
-        sl = slice(5, -5)
-        rel = float(np.sqrt(np.mean(res[sl] ** 2)) / np.sqrt(np.mean(rhs[sl] ** 2)))
-        out[c] = {"rel_residual": rel}
-        lines.append(f"  {c:18s} relative residual = {rel:.3g}")
+        out[c] = _replay(folder, j, BASE)
+        for k in ("rel_residual_d", "residual_d_vs_feedback"):  # d = 0: T2's own residual
+            del out[c][k]
+        lines.append(f"  {c:18s} relative residual = {_g(out[c]['rel_residual'])}, "
+                     f"max V / bound = {_g(out[c]['bay_ratio'])}")
+    sc = get_scenario(T3_SCENARIO)
+    djs = [Job(sc.run_id(c), {}, chapter=sc.chapter) for c in BAY_DISTURBED]
+    out[T3_SCENARIO] = {}
+    lines.append(f"  on {T3_SCENARIO} (w = Yp̃ + d):")
+    for j, r in zip(djs, runner(djs), strict=True):
+        c = j.controller
+        if r["diverged"]:
+            out[T3_SCENARIO][c] = {"rel_residual_d": None, "bay_ratio": None}
+            continue
+        res = _replay(folder, j, T3_SCENARIO)
+        del res["rel_residual"]  # the identity without d does not apply under a disturbance
+        out[T3_SCENARIO][c] = res
+        lines.append(f"  {c:18s} residual with d = {_g(res['rel_residual_d'])} of the rhs, "
+                     f"{_g(res['residual_d_vs_feedback'])} of SᵀK_D S, "
+                     f"max V / bound = {_g(res['bay_ratio'])}")
     out["table"] = "\n".join(lines)
     return out
 
