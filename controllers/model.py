@@ -68,8 +68,11 @@ class FrictionColumn:
         name: report symbol, e.g. ``"theta4"``.
         unit: SI unit.
         coord: index of the controller coordinate it acts on.
-        kind: ``"coulomb"`` (column :math:`+\\mathrm{sign}(\\dot q_i)`) or ``"viscous"``
-            (column :math:`+\\dot q_i`).
+        kind: ``"coulomb"`` (column :math:`+\\mathrm{sign}(\\dot q_i)`), ``"viscous"``
+            (column :math:`+\\dot q_i`) or ``"harmonic"`` (column
+            :math:`+\\mathrm{sign}(\\dot q_i)\\sin(q_i/s_i)`, :math:`s_i` the model's scale of
+            coordinate i: a friction :math:`W_0(1 + a\\sin\\varphi)` once per wheel revolution,
+            linear in :math:`W_0 a`; only :class:`PinocchioModel` computes it).
     """
 
     name: str
@@ -120,6 +123,8 @@ class RegressorModel(ABC):
         """The friction columns (n × n_friction) at velocity ``qd``."""
         F = np.zeros((self.n, len(self.friction)))
         for j, c in enumerate(self.friction):
+            if c.kind == "harmonic":
+                raise ControllerError(f"{c.name}: a harmonic friction column needs q")
             F[c.coord, j] = np.sign(qd[c.coord]) if c.kind == "coulomb" else qd[c.coord]
         return F
 
@@ -204,7 +209,14 @@ class PinocchioModel(RegressorModel):
         self._half = np.full(self.n, 0.5)
         self._fc = np.array([c.coord for c in self.friction], dtype=int)
         self._fj = ni + np.arange(len(self.friction))
-        self._coul = np.array([c.kind == "coulomb" for c in self.friction], dtype=bool)
+        self._coul = np.array([c.kind != "viscous" for c in self.friction], dtype=bool)
+        kinds = {c.kind for c in self.friction} - {"coulomb", "viscous", "harmonic"}
+        if kinds:
+            raise ControllerError(f"unknown friction column kind(s) {sorted(kinds)}")
+        harm = np.array([c.kind == "harmonic" for c in self.friction], dtype=bool)
+        #: the harmonic columns (None: none) and the scale of their coordinates
+        self._harm = harm if harm.any() else None
+        self._harm_s = self._s[self._fc] if self._fc.size else self._fc.astype(float)
         # Pinocchio returns a one-joint regressor 1-D, and the laws then work on vectors: such
         # a model runs its episodes one by one
         self.batched = self.n > 1
@@ -307,6 +319,7 @@ class PinocchioModel(RegressorModel):
         has one non-zero term), and the row permutation is the same view per episode.
         """
         reg, pm, pd, z = self._reg, self.pmodel, self.pdata, self._z
+        q_rep = q  # report order and units, for the harmonic friction columns
         if not self._identity:  # to Pinocchio's order (and units)
             pp = self._perm
             if self._unit:
@@ -331,18 +344,25 @@ class PinocchioModel(RegressorModel):
             Y = Y[..., self._rows, :] if self._unit else (
                 self._P.dot(Y) if Y.ndim == 2 else np.matmul(self._P, Y))
         if self.friction:
-            Y[..., self._fc, self._fj] = self._friction_values(qd)
+            Y[..., self._fc, self._fj] = self._friction_values(qd, q_rep)
         return Y
 
-    def _friction_values(self, qd: Array) -> Array:
-        """The friction columns' non-zero entries: +sign(q̇_i) (Coulomb) or +q̇_i (viscous)."""
+    def _friction_values(self, qd: Array, q: Array | None = None) -> Array:
+        """The friction columns' non-zero entries: +sign(q̇_i) (Coulomb), +q̇_i (viscous),
+        +sign(q̇_i) sin(q_i/s_i) (harmonic; needs the position ``q``)."""
         v = qd[..., self._fc]
-        return np.where(self._coul, np.sign(v), v)
+        f = np.where(self._coul, np.sign(v), v)
+        if self._harm is not None:
+            if q is None:
+                raise ControllerError("a harmonic friction column needs the position q")
+            f = np.where(self._harm, f * np.sin(q[..., self._fc] / self._harm_s), f)
+        return f
 
-    def friction_columns(self, qd: Array) -> Array:
-        """The friction columns (n × n_friction) at velocity ``qd`` (the ones :meth:`Y` uses)."""
+    def friction_columns(self, qd: Array, q: Array | None = None) -> Array:
+        """The friction columns (n × n_friction) at velocity ``qd`` (and position ``q``, which
+        the harmonic columns need) (the ones :meth:`Y` uses)."""
         F = np.zeros((self.n, len(self.friction)))
-        F[self._fc, np.arange(len(self.friction))] = self._friction_values(qd)
+        F[self._fc, np.arange(len(self.friction))] = self._friction_values(qd, q)
         return F
 
     def H(self, q: Array, theta: Array) -> Array:

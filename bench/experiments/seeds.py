@@ -228,3 +228,10 @@ sweep("T11-disturbance-adapt", "rt-disturbance", "disturbance", ((0.0, 0.0), (20
 # precision, k = 1). Kelly only, on the rigid diagonal, shortened to 2 s.
 sweep("C24-diff-interval", "xy-exp-rigid-diagonal", "diff_cutoff", (1e4, 20.0, 10.0, 5.0),
       ("kelly",), (), observer="filtered_difference", duration=2.0)
+
+# --- the last model statements (claims C44, T13) ---------------------------------------------
+# §5.5 / ch. 6 (C44): "if a better model is used, a better tracking accuracy will be achieved":
+# the rigid diagonal with the controller model extended by the harmonic-friction columns
+# sign(q̇) sin φ of x and y (θ5, θ6 = a W0, estimated from 0 with the Coulomb gain of their
+# axis; bench/robots/xy_table.py, key xy_table.harmonic_model), against the plain model.
+sweep("C44-harmonic-model", "xy-exp-rigid-diagonal", "harmonic_model", (True,), REPORT_PAIR, ())

@@ -247,16 +247,25 @@ def xy_circle_5(t: Array) -> tuple[Array, Array, Array]:
 
 
 # --- the controller model ------------------------------------------------------------------------
-@lru_cache(maxsize=4)
-def xy_model(lin: bool, s_x: float, s_y: float) -> PinocchioModel:
-    """The XY-table's controller model (eqs. 4.1–4.2, or 5.1–5.2 in linear units, scale s)."""
+@lru_cache(maxsize=8)
+def xy_model(lin: bool, s_x: float, s_y: float, harmonic: bool = False) -> PinocchioModel:
+    """The XY-table's controller model (eqs. 4.1–4.2, or 5.1–5.2 in linear units, scale s).
+
+    ``harmonic``: append the harmonic-friction columns θ5, θ6 of axes x, y,
+    :math:`\\mathrm{sign}(\\dot q_i)\\sin(q_i/s_i)` (wheel angles φ1, φ3), the part
+    :math:`W_0 a\\sin\\varphi\\,\\mathrm{sign}\\dot\\varphi` of §5.3's friction
+    :math:`W(\\varphi) = W_0(1 + a\\sin\\varphi)`, linear in :math:`W_0 a` (claim C44)."""
     s = (s_x, s_y)
     theta = (
         ThetaDef("theta1", "kg" if lin else "kg m^2", (("wheel_1_equivalent", "Izz", 1 / s[0] ** 2),)),
         ThetaDef("theta2", "kg" if lin else "kg m^2", (("wheel_3_equivalent", "Izz", 1 / s[1] ** 2),)),
     )
     fu = "N" if lin else "N m"
-    fric = (FrictionColumn("theta3", fu, 0, "coulomb"), FrictionColumn("theta4", fu, 1, "coulomb"))
+    fric: tuple[FrictionColumn, ...] = (FrictionColumn("theta3", fu, 0, "coulomb"),
+                                        FrictionColumn("theta4", fu, 1, "coulomb"))
+    if harmonic:
+        fric += (FrictionColumn("theta5", fu, 0, "harmonic"),
+                 FrictionColumn("theta6", fu, 1, "harmonic"))
     coords = ("x_motor", "y_motor") if lin else ("phi1", "phi3")
     return PinocchioModel(MJCF_DIR / "xy_table" / "controller_model.xml", coords,
                           ("phi1", "phi3"), theta, fric, scale=s)
@@ -288,6 +297,9 @@ class XYTableSettings(Params):
     carriage_friction: float = param(0.0, lo=0.0, hi=3.0, unit="1",
                                      doc="b of the guide friction W0 (1 + b g(s)), times the "
                                          "chosen 0.25")
+    harmonic_model: bool = param(False, doc="controller model with the harmonic-friction "
+                                            "columns sign(q̇) sin φ of x and y (θ5, θ6 = "
+                                            "a W0; §5.3, claim C44)")
 
 
 @register_robot("xy_table")
@@ -345,7 +357,8 @@ class XYTable(Robot):
                             self._drive, p.carriage_friction * CARRIAGE_FRICTION_B)
 
     def model(self) -> RegressorModel:
-        return xy_model(self.linear, float(self.scale[0]), float(self.scale[1]))
+        return xy_model(self.linear, float(self.scale[0]), float(self.scale[1]),
+                        self.params.harmonic_model)
 
     def plant_layout(self) -> PlantLayout:
         """The ``plant.*`` entries (``mjcf/xy_table/README.md``), the same physical values on
@@ -404,18 +417,32 @@ class XYTable(Robot):
                              sf[:-1] @ np.array(w[:-1]), sf[-1] * w[-1]])
 
     def theta_true(self) -> Array:
+        """θ1..θ4 (eqs. 4.1–4.2 / 5.1–5.2); with ``harmonic_model`` also θ5, θ6 = a θ3, a θ4,
+        a the plant's ``harmonic_friction``."""
         s, t = self.scale, self._theta_report()
-        return np.array([t[0] / s[0] ** 2, t[1] / s[1] ** 2, t[2] / s[0], t[3] / s[1]])
+        th = np.array([t[0] / s[0] ** 2, t[1] / s[1] ** 2, t[2] / s[0], t[3] / s[1]])
+        if self.params.harmonic_model:
+            th = np.concatenate([th, self.params.harmonic_friction * th[2:4]])
+        return th
 
     def theta_nominal(self) -> Array:
-        return XY_THETA_CH5.copy() if self.linear else super().theta_nominal()
+        """§5.1's model values in linear units (the harmonic θ5, θ6 at 0, the model without
+        them), else the nominal plant's θ."""
+        if not self.linear:
+            return super().theta_nominal()
+        if self.params.harmonic_model:
+            return np.concatenate([XY_THETA_CH5, np.zeros(2)])
+        return XY_THETA_CH5.copy()
 
     def H0(self) -> Array:
         return np.diag(self.theta_nominal()[:2])
 
     def gamma_inv(self, p: int) -> Array:
+        """§4.2's Γ⁻¹ in the model's units; the harmonic columns θ5, θ6 (same unit, |column|
+        ≤ 1 as the Coulomb column) take the Coulomb gain of their axis."""
         s = self.scale
-        return XY_GAMMA_INV / np.array([s[0] ** 4, s[1] ** 4, s[0] ** 2, s[1] ** 2])
+        g = XY_GAMMA_INV / np.array([s[0] ** 4, s[1] ** 4, s[0] ** 2, s[1] ** 2])
+        return np.concatenate([g, g[2:4]]) if self.params.harmonic_model else g
 
     def divergence_bound(self) -> float:
         return 0.2 if self.linear else 0.2 / VALUES.r_x
@@ -432,7 +459,7 @@ class XYTable(Robot):
     def observer_model(self) -> tuple[Array, Array]:
         """(P1, P2) per axis of the observer model 5.1–5.2: the model's θ1,2 and θ3,4."""
         th = self.theta_nominal()
-        return th[:2], th[2:]
+        return th[:2], th[2:4]
 
     def encoder_scales(self) -> Array:
         """Controller coordinate per wheel angle (the encoders sit on the motor shafts)."""
