@@ -12,7 +12,6 @@ closed-form convergence time), the claims synthetic metric rows and studies.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,22 +25,13 @@ from bench.experiments.scenarios import SWEEPS, get_scenario
 from bench.studies import tar
 from bench.studies.registry import STUDIES, Job
 from bench.studies.tuning import CHATTER_HZ, CHATTER_VARIANTS, chattering_study
+from tests.fakes import FakeRunner
 
 K, S = "kelly", "slotine_li"
 CLAIMS = {c["id"]: c for c in C.load_claims()}
 NEW = ("C25", "C45", "C47", "T7")
 
 
-class FakeRunner:
-    """Records the jobs; one row per job from ``row(job)``."""
-
-    def __init__(self, row: Any) -> None:
-        self.jobs: list[Job] = []
-        self.row = row
-
-    def __call__(self, jobs: Sequence[Job], /) -> list[dict[str, Any]]:
-        self.jobs += jobs
-        return [self.row(j) for j in jobs]
 
 
 # =================================================================================================

@@ -7,8 +7,6 @@ asks for (run identities, overrides, labels, chapters) is checked directly.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import Any
 
 import pytest
 
@@ -16,18 +14,7 @@ from bench.experiments.runid import RunId
 from bench.studies import registry
 from bench.studies.registry import Job, run_studies
 from bench.studies.tuning import chattering_study, tune_table
-
-
-class FakeRunner:
-    """Records the jobs; a row per job from ``row(job)``."""
-
-    def __init__(self, row: Any) -> None:
-        self.jobs: list[Job] = []
-        self.row = row
-
-    def __call__(self, jobs: Sequence[Job], /) -> list[dict[str, Any]]:
-        self.jobs += jobs
-        return [self.row(j) for j in jobs]
+from tests.fakes import FakeRunner
 
 
 def test_job_defaults_and_identity():
