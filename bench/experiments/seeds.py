@@ -235,3 +235,10 @@ sweep("C24-diff-interval", "xy-exp-rigid-diagonal", "diff_cutoff", (1e4, 20.0, 1
 # sign(q̇) sin φ of x and y (θ5, θ6 = a W0, estimated from 0 with the Coulomb gain of their
 # axis; bench/robots/xy_table.py, key xy_table.harmonic_model), against the plain model.
 sweep("C44-harmonic-model", "xy-exp-rigid-diagonal", "harmonic_model", (True,), REPORT_PAIR, ())
+
+# --- Stribeck friction on the RT robot (claim T13) ---------------------------------------------
+# Tar §4.5.3: friction "cannot be separated into a single array". rt-motor-friction with a
+# Stribeck level on its Coulomb friction, F_s/F_c = 1.5, v_s = 0.05 m/s (chosen before the
+# runs, mjcf/rt_robot/README.md), against the plain plant; the controllers keep their linear
+# Coulomb + viscous columns θ4, θ5.
+sweep("T13-stribeck", "rt-motor-friction", "stribeck", ((1.5, 0.05),), REPORT_PAIR, ())

@@ -31,6 +31,7 @@ th,td{border:1px solid #d0d7de;padding:3px 7px;vertical-align:top;text-align:lef
 th{background:#f6f8fa;position:sticky;top:0;z-index:2;box-shadow:0 1px 0 #d0d7de}
 tbody tr:nth-child(even) td{background:#fbfcfd}
 td:first-child{white-space:nowrap}
+.claim td:first-child{white-space:normal;min-width:18em}
 .badge{display:inline-block;padding:0 8px;border-radius:10px;font-size:12px;font-weight:600;
 color:#fff;white-space:nowrap;line-height:1.6}
 .v-reproduced{background:#1a7f37}.v-partly{background:#bf8700}.v-not{background:#cf222e}

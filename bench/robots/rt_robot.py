@@ -16,11 +16,13 @@ from typing import Any, ClassVar
 import mujoco
 import numpy as np
 
+from bench.errors import ConfigError
 from bench.robots.base import Robot, register_robot
 from bench.robots.trajectories import Array, Trajectory, held, trajectory
 from bench.sim.perturbation import PlantLayout, bodies, elements, inertial_delta, theta_map
 from bench.sim.plant import MJCF_DIR, JointPlant, Plant, shared_model
 from controllers.model import FrictionColumn, PinocchioModel, RegressorModel, ThetaDef
+from controllers.errors import OutOfRangeError, ParameterError
 from controllers.params import Params, param
 
 #: variant -> scene file (each loads in the MuJoCo viewer: ``python -m mujoco.viewer``)
@@ -34,6 +36,36 @@ SCENES = {
 THETA_TRUE = np.array([15.0, 5.0, 25.0 / 3.0, 10.0, 5.0])
 #: working point of the §3.3 design: r0 = 1/3 m (the smallest I1) [m]
 R0 = 1.0 / 3.0
+#: ranges of ``rt_robot.stribeck = [Fs/Fc, v_s]``: the ratio [1], the Stribeck velocity [m/s]
+STRIBECK_RATIO = (1.0, 10.0)
+STRIBECK_VS = (1e-4, 10.0)
+
+
+def stribeck_force(v: Array | float, fc: float, fs: float, vs: float) -> Array:
+    """Stribeck friction of the translation (claim T13, values in mjcf/rt_robot/README.md).
+
+    .. math::
+
+        F(v) = \\bigl(F_c + (F_s - F_c)\\,e^{-(v/v_s)^2}\\bigr)\\,\\mathrm{sign}(v)
+
+    Args:
+        v: sliding velocity ṙ [m/s].
+        fc: Coulomb level F_c [N].
+        fs: static (breakaway) level F_s [N].
+        vs: Stribeck velocity v_s [m/s].
+
+    Returns:
+        F(v) [N], the dry friction's magnitude with the sign of v (it opposes the motion);
+        0 at v = 0. The viscous part is the plant's tendon damping, outside this force.
+    """
+    v = np.asarray(v, dtype=float)
+    return stribeck_level(v, fc, fs, vs) * np.sign(v)
+
+
+def stribeck_level(v: Array | float, fc: float, fs: float, vs: float) -> Array:
+    """|F(v)| of :func:`stribeck_force`, and F_s at v = 0 (the breakaway level) [N]."""
+    v = np.asarray(v, dtype=float)
+    return fc + (fs - fc) * np.exp(-((v / vs) ** 2))
 
 
 class RTRobotPlant(JointPlant):
@@ -46,13 +78,43 @@ class RTRobotPlant(JointPlant):
     input_units = ("N", "N m")
 
     def __init__(self, variant: str, physics_dt: float,
-                 edit: Callable[[mujoco.MjSpec], None] | None = None) -> None:
-        """``edit``: the plant's perturbation (:meth:`RTRobot.plant_edit`)."""
+                 edit: Callable[[mujoco.MjSpec], None] | None = None,
+                 stribeck: tuple[float, float] | None = None) -> None:
+        """``edit``: the plant's perturbation (:meth:`RTRobot.plant_edit`); ``stribeck``:
+        ``(F_s/F_c, v_s [m/s])`` of a Stribeck level on the Coulomb friction of r (variant
+        ``motor_friction`` only; None: the plain Coulomb + viscous plant).
+
+        The Stribeck friction is MuJoCo's friction loss of the tendon ``r_friction`` whose
+        level :meth:`update` sets to :func:`stribeck_level` of ṙ before every control period
+        (1 ms = the physics step in the chapter-3 scenarios), as the XY table's
+        position-dependent friction does (bench/robots/xy_table.py). The dry friction stays the
+        engine's constraint, so the plant sticks at rest instead of chattering about ṙ = 0 as an
+        explicit sign(ṙ) force in ``qfrc_applied`` would, and the only difference from the
+        plain plant is the velocity-dependent level (the viscous part is unchanged).
+        """
         self.variant = variant
-        super().__init__(MJCF_DIR / "rt_robot" / SCENES[variant], physics_dt, edit)
+        if stribeck is not None and variant != "motor_friction":
+            raise ConfigError(f"rt_robot.stribeck needs variant motor_friction (the Coulomb "
+                              f"friction it shapes); got variant {variant}")
+        super().__init__(MJCF_DIR / "rt_robot" / SCENES[variant], physics_dt, edit,
+                         private=stribeck is not None)
         m = self.model
         jr, jphi = m.joint("r").id, m.joint("phi").id
         self.bind([m.jnt_qposadr[jr], m.jnt_qposadr[jphi]], [m.jnt_dofadr[jr], m.jnt_dofadr[jphi]])
+        self.stribeck = stribeck
+        if stribeck is not None:
+            self._tid = m.tendon("r_friction").id
+            self._vr = int(m.jnt_dofadr[jr])
+            #: F_c, F_s [N] (F_c is the model's θ4, perturbation scale included), v_s [m/s]
+            self.fc = float(m.tendon_frictionloss[self._tid])
+            self.fs, self.vs = stribeck[0] * self.fc, float(stribeck[1])
+            self.has_update = True
+
+    def update(self, d: mujoco.MjData) -> None:
+        """Set the friction loss of r to the Stribeck level of the current ṙ."""
+        if self.stribeck is not None:
+            self.model.tendon_frictionloss[self._tid] = stribeck_level(
+                d.qvel[self._vr], self.fc, self.fs, self.vs)
 
 
 @lru_cache(maxsize=4)
@@ -120,6 +182,22 @@ class RTRobotParams(Params):
                                        "has friction)")
     disturbance: Any = param(None, unit="N, N m", lo=-1e6, hi=1e6, shape="axis",
                              doc="constant external generalised force (F, M), unmodelled")
+    stribeck: Any = param(None, unit="1, m/s", shape="axis",
+                          doc="[F_s/F_c, v_s]: Stribeck level on the Coulomb friction of r "
+                              "(variant motor_friction; None: off; claim T13)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        sb = self.stribeck
+        if sb is None:
+            return
+        allowed = (f"two numbers [F_s/F_c in [{STRIBECK_RATIO[0]:g}, {STRIBECK_RATIO[1]:g}], "
+                   f"v_s in [{STRIBECK_VS[0]:g}, {STRIBECK_VS[1]:g}] m/s]")
+        if not isinstance(sb, tuple) or len(sb) != 2:
+            raise ParameterError(f"rt_robot.stribeck={sb!r}: expected {allowed}")
+        if not (STRIBECK_RATIO[0] <= sb[0] <= STRIBECK_RATIO[1]
+                and STRIBECK_VS[0] <= sb[1] <= STRIBECK_VS[1]):
+            raise OutOfRangeError("rt_robot.stribeck", list(sb), allowed)
 
 
 @register_robot("rt_robot")
@@ -141,7 +219,8 @@ class RTRobot(Robot):
         return self.variant == "motor_friction" if ef is None else bool(ef)
 
     def plant(self) -> Plant:
-        return RTRobotPlant(self.variant, self.physics_dt, self.plant_edit())
+        return RTRobotPlant(self.variant, self.physics_dt, self.plant_edit(),
+                            self.params.stribeck)
 
     def model(self) -> RegressorModel:
         return rt_model(self.estimate_friction)
