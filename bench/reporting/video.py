@@ -955,13 +955,8 @@ def render_side_by_side(
         line_width: Width of the path lines [px]; ``None`` scales with ``height``.
         msaa: Multisample anti-aliasing samples per pixel; ``None`` keeps the scene's setting.
         progress: Called as ``progress(frames_done, frames_total)`` after every frame.
-        desired_track: The desired position of ``trace_site`` over time, ``(times (R,) [s],
-            points (R, 3) [m])``, looked up at each sample's nearest time (give the episode's
-            own sample times for an exact error). With it each panel gets the magnified error
-            inset (:mod:`bench.reporting.video_inset`); ``None``: no inset.
-        error_magnification: The inset's magnification [-]; ``None`` chooses one of the 1-2-5
-            series that keeps 98 % of the errors of all panels in the box (no inset when
-            that is below 2: the error is visible in the scene); 0: no inset.
+        desired_track: As in :func:`render_episode`; it serves both episodes.
+        error_magnification: As in :func:`render_episode`, one for both halves.
 
     Returns:
         The path of the written MP4.
