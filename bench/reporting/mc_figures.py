@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -80,22 +80,23 @@ def _split(col: str) -> tuple[str, str]:
     return (m.group(1), m.group(2)) if m else (col, "")
 
 
+def _column_label(col: str, labels: dict[str, str], suffix: Callable[[str], str]) -> str:
+    """A column's label from ``labels`` (whole column, else its name plus ``suffix(index)``)."""
+    if col in labels:
+        return labels[col]
+    name, index = _split(col)
+    base = labels.get(name, name)
+    return base + suffix(index) if index else base
+
+
 def metric_label(col: str) -> str:
     """The axis label of a metric column (``rms_error[phi]``: "RMS error: angle error ... [rad]")."""
-    if col in METRIC_LABELS:
-        return METRIC_LABELS[col]
-    name, coord = _split(col)
-    base = METRIC_LABELS.get(name, name)
-    return f"{base}: {LABELS.get(coord, coord)}" if coord else base
+    return _column_label(col, METRIC_LABELS, lambda c: f": {LABELS.get(c, c)}")
 
 
 def draw_label(col: str) -> str:
     """The axis label of a drawn column (``plant.mass[1]``: "plant mass scale [1], entry 1")."""
-    if col in DRAW_LABELS:
-        return DRAW_LABELS[col]
-    name, entry = _split(col)
-    base = DRAW_LABELS.get(name, name)
-    return f"{base}, entry {entry}" if entry else base
+    return _column_label(col, DRAW_LABELS, lambda e: f", entry {e}")
 
 
 def _pretty(c: str) -> str:
