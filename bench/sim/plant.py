@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from bench.errors import ConfigError
 from bench.resources import mjcf_dir
+from bench.sim.activation import corrected_steps, early_under_rk4, rk4_scale
 from bench.sim.law import read_only
 from benchcore.indexing import as_slice
 
@@ -176,7 +177,9 @@ class Plant(ABC):
         ``None``: the scene file's, as loaded).
 
         A shared model is read-only, so another integrator gets the plant its own copy of the
-        model (call this before the episode's first :meth:`data`).
+        model (call this before the episode's first :meth:`data`). Under ``rk4`` the copy also
+        computes every force from the current activation (``actearly`` cleared,
+        :mod:`bench.sim.activation`).
 
         Raises:
             ConfigError: an unknown integrator.
@@ -186,14 +189,23 @@ class Plant(ABC):
         if name not in INTEGRATORS:
             raise ConfigError(f"integrator={name!r}: expected one of {', '.join(INTEGRATORS)}")
         want = INTEGRATORS[name]
-        if self.model.opt.integrator != want:
+        # under RK4 a force from the next activation (actearly) is a one-step lead: cleared
+        early = early_under_rk4(self.model) if name == "rk4" else None
+        if self.model.opt.integrator != want or (early is not None and early.any()):
             self.model = copy.copy(self.model)
             self.model.opt.integrator = want
+            if early is not None:
+                self.model.actuator_actearly[early] = 0
 
     def physics(self, d: mujoco.MjData, nstep: int) -> Callable[[], None]:
-        """The physics of one control period in ``d``: ``mj_step(m, d, nstep)``. A plant with
+        """The physics of one control period in ``d``: ``mj_step(m, d, nstep)``; under RK4
+        with exactly integrated activations (a ``dcmotor``'s current, ``filterexact``), one
+        step at a time with their RK4 update (:mod:`bench.sim.activation`). A plant with
         a force law MuJoCo lacks (panda-real's sigmoid friction, :mod:`bench.robots.panda_real`)
         overrides it to set that force before every physics step; :meth:`stepper` calls it."""
+        scale = rk4_scale(self.model)
+        if scale is not None:
+            return corrected_steps(self.model, d, nstep, scale)
         return partial(mujoco.mj_step, self.model, d, nstep)
 
     def update(self, d: mujoco.MjData) -> None:
