@@ -56,10 +56,10 @@ def test_every_chapter_has_headline_runs_and_a_ladder() -> None:
 NOT_CONVERGED = "declared physics not converged (docs/convergence.md)"
 CASES = [
     pytest.param("rt-equivalent", "kelly", {}, id="3"),
-    pytest.param("rt-motor", "kelly", {}, id="3-motor", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": RK4 at 1 ms, θ̂ drift 8 %")),
+    pytest.param("rt-motor", "kelly", {}, id="3-motor"),
     pytest.param("xy-sim", "slotine_li", {}, id="4", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": implicitfast at 1 ms, errors ×1.9")),
+        strict=True, reason=NOT_CONVERGED + ": implicitfast at 1 ms, errors ×1.9 (RK4 with "
+        "a fixed friction time constant: errors < 1 %, θ̂ drift 13 %)")),
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
         strict=True, reason=NOT_CONVERGED + ": quantised loop, θ̂ drift ×20")),
     pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar",
@@ -72,7 +72,7 @@ CASES = [
 @pytest.mark.parametrize(("scenario", "controller", "extra"), CASES)
 def test_declared_physics_is_converged(run_scenario, scenario, controller, extra) -> None:
     """The scenario's own integrator and step against half the step: every claim metric moves
-    by less than 1 % (measured: rt-equivalent 2e-9, puma-nominal 1e-7)."""
+    by less than 1 % (measured: rt-equivalent 2e-9, rt-motor 1e-8, puma-nominal 1e-7)."""
     from bench.evaluation.metrics import compute
     from bench.experiments.scenarios import get_scenario
 
