@@ -149,10 +149,11 @@ CLOSED_MEASURED = {
     ("rt-equivalent", "slotine_li"): dict(d1=(5.8e-4, 9.4e-4), dr=(6.8e-5, 7.8e-5),
                                           th1=0.66, thr=8.8e-2),
     # the motor's current integrated by RK4 to RK4's order (bench/sim/activation.py): dr is
-    # the sampling's O(Δt²) alone, 1/4 of it at (0.5, 0.25) ms (measured 0.246, 0.247); with
-    # MuJoCo's first-order update of the current it was (3.1e-6, 3.9e-6)
+    # the sampling's O(Δt²) alone, 1/4 of it at (0.5, 0.25) ms (measured 0.246, 0.247, and
+    # 0.247 for θ̂'s thr); with MuJoCo's first-order update of the current it was
+    # dr = (3.1e-6, 3.9e-6), th1 = 2.6, thr = 2.2e-2
     ("rt-motor", "kelly"): dict(d1=(9.7e-4, 1.2e-3), dr=(1.4e-5, 1.5e-5),
-                                th1=2.6, thr=2.2e-2),
+                                th1=6.8, thr=7.9e-2),
 }
 
 
