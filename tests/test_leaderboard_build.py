@@ -30,9 +30,11 @@ def test_same_seed_same_tables_with_one_or_two_workers(tmp_path: Path) -> None:
     assert _tables(tmp_path / "a") == _tables(tmp_path / "b")
     assert {s["controller"] for s in a["scores"]} == {"slotine_li", "computed_torque", "pd"}
     rows = list(csv.DictReader(open(tmp_path / "a" / "leaderboard.csv")))
-    # 2 cells x 3 laws (the reference always runs), tidy
-    assert len(rows) == 6 and {r["condition"] for r in rows} == {"nominal", "delay"}
+    # 2 cells x 3 laws (the reference always runs) x 2 coordinates (r [m], phi [rad]), tidy:
+    # one row per coordinate with its unit, never their sum
+    assert len(rows) == 12 and {r["condition"] for r in rows} == {"nominal", "delay"}
     assert {r["controller"] for r in rows} == {"computed_torque", "pd", "slotine_li"}
+    assert {(r["coordinate"], r["unit"]) for r in rows} == {("r", "m"), ("phi", "rad")}
 
 
 def test_a_users_law_enters_by_file_on_the_same_seeds(tmp_path: Path, capsys) -> None:
@@ -49,11 +51,11 @@ def test_a_users_law_enters_by_file_on_the_same_seeds(tmp_path: Path, capsys) ->
     assert res["external"] == ["my_controller"]
     assert "my_controller" in {s["controller"] for s in res["scores"]}
     # the built-in laws' episodes are those of the run without the user's law
-    old = {(r["cell"], r["controller"]): r["median"]
+    old = {(r["cell"], r["controller"], r["coordinate"]): r["median"]
            for r in json.loads((base / "leaderboard.json").read_text())["table"]}
     for r in res["table"]:
         if r["controller"] != "my_controller":
-            assert r["median"] == old[(r["cell"], r["controller"])]
+            assert r["median"] == old[(r["cell"], r["controller"], r["coordinate"])]
 
 
 class _Check(HTMLParser):
@@ -91,7 +93,7 @@ def test_the_page_is_well_formed_and_sortable(tmp_path: Path) -> None:
     assert not p.stack  # every tag closed, in order
     for table, counts in p.rows.items():
         assert len(set(counts)) == 1, table  # every row as wide as the header
-    assert len(p.rows["cells"]) == 1 + 6 and len(p.rows["ranking"]) == 1 + 3
+    assert len(p.rows["cells"]) == 1 + 12 and len(p.rows["ranking"]) == 1 + 3
     assert SORT_JS.strip() in page and "addEventListener(\"click\"" in page
     for h in p.hrefs:  # each cell links to its runs' statistics
         assert (tmp_path / h).is_file()

@@ -10,10 +10,38 @@ from bench.errors import ConfigError
 from bench.leaderboard.score import REFERENCE, cell_status, cell_table, scores
 
 
-def _rows(cell, law, values, diverged=(), saturated=()):
+def _rows(cell, law, values, diverged=(), saturated=(), coordinate="x", unit="m"):
     return [{"cell": cell, "controller": law, "episode": i, "value": v,
+             "coordinate": coordinate, "unit": unit,
              "diverged": i in diverged, "saturated": i in saturated}
             for i, v in enumerate(values)]
+
+
+def _rt(law, r, phi, cell="rt"):
+    """A cell of two coordinates of different units (the RT robot's r [m], phi [rad])."""
+    return _rows(cell, law, r, coordinate="r", unit="m") + _rows(cell, law, phi,
+                                                                 coordinate="phi", unit="rad")
+
+
+def test_a_cell_of_two_units_scores_the_geometric_mean_of_its_coordinate_ratios() -> None:
+    r, phi = [1e-3, 2e-3, 3e-3], [0.1, 0.3, 0.2]
+    rows = _rt(REFERENCE, r, phi) + _rt("law", [2 * x for x in r], [8 * x for x in phi])
+    by = {s["controller"]: s for s in scores(rows, n_resamples=200)}
+    assert by["law"]["score"] == pytest.approx(4.0)  # sqrt(2 * 8), not a ratio of m + rad sums
+    assert by["law"]["ci_low"] == pytest.approx(4.0) and by["law"]["ci_high"] == pytest.approx(4.0)
+    # r in mm instead of m: the same score (the ratios are dimensionless)
+    mm = [{**x, "value": 1e3 * x["value"], "unit": "mm"} if x["coordinate"] == "r" else x
+          for x in rows]
+    assert {s["controller"]: s for s in scores(mm, n_resamples=200)}["law"]["score"] == \
+        pytest.approx(4.0)
+    # a cell weighs the same whatever its number of coordinates: (4 · 0.5)^(1/2)
+    rows += _rows("xy", REFERENCE, [1.0, 1.0, 1.0]) + _rows("xy", "law", [0.5, 0.5, 0.5])
+    assert {s["controller"]: s for s in scores(rows, n_resamples=50)}["law"]["score"] == \
+        pytest.approx(math.sqrt(4.0 * 0.5))
+    t = {(x["controller"], x["coordinate"]): x for x in cell_table(rows, n_resamples=50)
+         if x["cell"] == "rt"}
+    assert t[("law", "r")]["unit"] == "m" and t[("law", "phi")]["unit"] == "rad"
+    assert t[("law", "phi")]["median"] == pytest.approx(8 * 0.2)
 
 
 def test_score_is_the_geometric_mean_of_median_ratios() -> None:

@@ -6,7 +6,8 @@ finished episodes), every law on the same episodes: episode ``i`` draws from
 ``(seed, i)`` alone, so a user's law entered later runs the built-in laws' draws. The runs go
 through :func:`bench.experiments.episode.run_episode` like every run of the benchmark. Then
 
-- ``leaderboard.csv``: one row per (cell, law), tidy (:func:`bench.leaderboard.score.cell_table`);
+- ``leaderboard.csv``: one row per (cell, law, coordinate), tidy, with the coordinate's unit
+  (:func:`bench.leaderboard.score.cell_table`);
 - ``scores.csv``: one row per law, ranked (:func:`bench.leaderboard.score.scores`);
 - ``leaderboard.json``: both, the cells, the cells left out and why, seeds, sizes, policy;
 - ``leaderboard.md`` (the report's chapter) and ``index.html`` (:mod:`bench.leaderboard.page`).
@@ -53,16 +54,25 @@ def peak_torque(cell: Cell) -> list[float]:
 
 
 def _episode_rows(folder: Path, cell: Cell) -> list[dict[str, Any]]:
+    """The cell's episode table: one row per (episode, law, coordinate), the value
+    ``rms_error_after_1s[<coordinate>]`` in the coordinate's unit (the study's
+    ``column_units``)."""
+    import json
+
     import pyarrow.parquet as pq
 
+    units = json.loads((folder / "summary.json").read_text())["column_units"]
+    cols = [c for c in units if c.startswith(f"{METRIC}[")]
     out = []
     for r in pq.read_table(folder / "episodes.parquet").to_pylist():
-        v = r.get(METRIC)
-        out.append({"cell": cell.name, "robot": cell.robot, "condition": cell.condition,
-                    "controller": r["controller"], "episode": int(r["episode"]),
-                    "episode_seed": int(r["episode_seed"]),
-                    "value": None if v is None or not np.isfinite(v) else float(v),
-                    "diverged": bool(r["diverged"]), "saturated": bool(r.get("saturated"))})
+        for col in cols:
+            v = r.get(col)
+            out.append({"cell": cell.name, "robot": cell.robot, "condition": cell.condition,
+                        "controller": r["controller"], "episode": int(r["episode"]),
+                        "episode_seed": int(r["episode_seed"]),
+                        "coordinate": col[len(METRIC) + 1:-1], "unit": units[col],
+                        "value": None if v is None or not np.isfinite(v) else float(v),
+                        "diverged": bool(r["diverged"]), "saturated": bool(r.get("saturated"))})
     return out
 
 

@@ -55,9 +55,11 @@ def chapter(res: dict[str, Any]) -> str:
         f"(seed, i) alone, every law on the same draws). Gain policy: "
         f"**{res['policy']}** (each law's documented default gains); the equal-budget tuned "
         "policy is not built yet.", "",
-        f"**Score**: the geometric mean over the cells of the ratio of a law's median "
-        f"`{res['metric']}` to that of `{res['reference']}` (non-adaptive computed torque, "
-        "the controller's nominal model) in the same cell; below 1 is better. Its 95 % CI "
+        f"**Score**: the geometric mean over the cells of a cell's ratio, itself the "
+        f"geometric mean over the cell's coordinates of the ratio of a law's median "
+        f"`{res['metric']}[<coordinate>]` to that of `{res['reference']}` (non-adaptive "
+        "computed torque, the controller's nominal model) in the same cell: dimensionless, "
+        "so metres and radians are never added; below 1 is better. Its 95 % CI "
         "resamples every cell's episodes (paired). A cell where the law diverged or met its "
         "torque limit in any episode is counted (diverged / saturated / missing), never "
         "scored; the ranking orders by that count, then by the score (docs/leaderboard.md).",
@@ -117,7 +119,9 @@ def html_page(res: dict[str, Any]) -> str:
         c = info[r["cell"]]
         link = f'<a href="{escape(c["summary"])}">{escape(r["cell"])}</a>'
         cells.append(_row([(escape(c["robot"]), None), (escape(c["condition"]), None),
-                           (escape(r["controller"]), None), (r["status"], None),
+                           (escape(r["controller"]), None),
+                           (escape(str(r.get("coordinate", ""))), None),
+                           (escape(str(r.get("unit", "")) or "—"), None), (r["status"], None),
                            (_g(r["median"]), "" if r["median"] is None else r["median"]),
                            (_ci(r["ci_low"], r["ci_high"]), None),
                            (str(r["n"]), r["n"]), (link, r["cell"])]))
@@ -129,12 +133,13 @@ def html_page(res: dict[str, Any]) -> str:
         "background:#eee}td[data-v]{text-align:right}</style></head><body>",
         "<h1>Leaderboard</h1>",
         f"<p>{res['n_episodes']} paired episodes per cell, seed {res['seed']}, gain policy "
-        f"{escape(res['policy'])}. Score: geometric mean over cells of the median "
-        f"{escape(res['metric'])} relative to {escape(res['reference'])}; flagged cells "
+        f"{escape(res['policy'])}. Score: geometric mean over cells of the geometric mean "
+        f"over the cell's coordinates of the median {escape(res['metric'])} of the "
+        f"coordinate relative to {escape(res['reference'])} (dimensionless); flagged cells "
         "(diverged, saturated) are counted, not scored. Click a header to sort.</p>",
         _table("ranking", ["rank", "law", "score", "95 % CI", "cells scored", "diverged",
                            "saturated"], ranking),
         "<h2>Cells</h2>",
-        _table("cells", ["robot", "condition", "law", "status", "median", "95 % CI", "n",
-                         "runs"], cells),
+        _table("cells", ["robot", "condition", "law", "coordinate", "unit", "status",
+                         "median", "95 % CI", "n", "runs"], cells),
         f"<script>{SORT_JS}</script>", "</body></html>", ""])

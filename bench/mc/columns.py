@@ -4,15 +4,18 @@
 :func:`bench.evaluation.metric_fields.column_names` (``rms_error_after_1s[r]``,
 ``rms_effort[u1]``, ``theta_hat_final[theta1]``). ``python -m bench mc --metric NAME`` takes a
 metric (all its columns) or one column (:func:`metric_columns`); a column whose value sums
-different units (``J_e`` = Σ eᵀe, m² + rad² on the RT robot; ``rms_error_after_1s_total``,
-the root sum of squares of the coordinates' RMS errors) is refused where the units differ,
-so that no statistic adds metres to radians. The units (:func:`column_units`) are those of
-:mod:`bench.evaluation.metric_fields`, resolved for the study's runs.
+different units (``J_e`` = Σ eᵀe, m² + rad² on the RT robot) is refused where the units
+differ, so that no statistic adds metres to radians. No column of a study sums over
+coordinates: the RMS error after 1 s is ``rms_error_after_1s[<coordinate>]``, one column per
+coordinate with its unit (:func:`coordinate_columns`), and a comparison across coordinates
+is a ratio per coordinate (dimensionless, :mod:`bench.mc.stats`). The units
+(:func:`column_units`) are those of :mod:`bench.evaluation.metric_fields`, resolved for the
+study's runs.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from bench.errors import ConfigError
@@ -21,8 +24,6 @@ from bench.errors import ConfigError
 #: the same study differ)
 SKIP = ("scenario", "label", "coords", "units", "theta_names", "theta_units", "input_units",
         "input_limits", "wall_time_s")
-#: the column :mod:`bench.mc.study` adds (root sum of squares of ``rms_error_after_1s``)
-TOTAL = "rms_error_after_1s_total"
 #: the metrics a study summarises when given none: its per-coordinate columns
 DEFAULT_METRICS = ("rms_error_after_1s",)
 #: the shortest run :func:`column_units` makes [s] (the lower bound of ``duration``)
@@ -57,8 +58,17 @@ def column_units(scenario: str, controller: str,
             out.update({f"{k}[{n}]": unit_of(k, meta) for n in meta[k]})
         elif d.index == "run" and not isinstance(meta.get(k), bool | str):
             out[k] = unit_of(k, meta)
-    out[TOTAL] = " + ".join(dict.fromkeys(meta["units"]))
     return out
+
+
+def coordinate_columns(name: str, met: Mapping[str, Any]) -> dict[str, str]:
+    """The columns of a per-coordinate metric of a metrics row and their units, in the
+    coordinates' order: ``{"rms_error_after_1s[r]": "m", "rms_error_after_1s[phi]": "rad"}``
+    on the RT robot (:func:`bench.evaluation.metric_fields.column_names`, ``unit_of``)."""
+    from bench.evaluation.metric_fields import column_names, unit_of
+
+    n = len(met[name]) if isinstance(met.get(name), list) else len(met["coords"])
+    return {c: unit_of(name, met, j) for j, c in enumerate(column_names(name, met, n))}
 
 
 def metric_columns(names: Sequence[str], units: dict[str, str]) -> list[str]:
@@ -71,7 +81,7 @@ def metric_columns(names: Sequence[str], units: dict[str, str]) -> list[str]:
 
     Raises:
         ConfigError: an unknown name (naming the metrics there are), or a column whose value
-            sums different units (``J_e``, ``rms_error_after_1s_total`` on the RT robot).
+            sums different units (``J_e`` on the RT robot).
     """
     out: list[str] = []
     for name in names:

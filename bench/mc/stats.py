@@ -12,7 +12,11 @@ the bootstrap CI of that median. A p-value alone cannot tell a 1e-7 m difference
 one; the ratio is unit-free, so it reads the same on every coordinate. Statistics are per
 metric column, one coordinate each (``rms_error_after_1s[r]`` [m] beside
 ``rms_error_after_1s[phi]`` [rad]); a column that sums different units is refused by
-:func:`bench.mc.study.metric_columns`.
+:func:`bench.mc.columns.metric_columns`, and :func:`summarize` has no default column: its
+caller names the columns (``python -m bench mc``: its ``--metric`` columns; the robustness
+study: ``rms_error_after_1s`` per coordinate, :func:`bench.mc.claims.evaluate.case_stats`).
+Where one number must rank across coordinates it is dimensionless:
+:func:`geometric_mean_ratio` of the per-coordinate median ratios.
 """
 
 from __future__ import annotations
@@ -24,10 +28,6 @@ from typing import Any
 
 import numpy as np
 from scipy import stats as sps
-
-#: the metric columns :func:`summarize` reads when given none (the Monte Carlo claims'
-#: robustness runs; ``python -m bench mc`` passes its ``--metric`` columns, per coordinate)
-METRICS = ("rms_error_after_1s_total",)
 
 
 def _f(x: Any) -> float | None:
@@ -101,11 +101,31 @@ def paired(a: Sequence[float | None], b: Sequence[float | None], *, confidence: 
     return out
 
 
+def geometric_mean_ratio(pair: dict[str, Any], columns: Sequence[str]) -> float | None:
+    r"""The dimensionless summary of a pair over coordinates: the geometric mean of the
+    per-coordinate median paired ratios,
+
+    .. math::
+
+        \bar r = \exp\Big(\frac{1}{K}\sum_{k=1}^{K} \ln \operatorname{med}_i
+            \frac{a_{i,k}}{b_{i,k}}\Big),
+
+    over the K ``columns`` of ``pair`` (one :func:`paired` result per column). Each ratio is
+    unit-free, so a metre column and a radian column weigh the same whatever the units;
+    ``None`` when a column has no ratio or a ratio is not positive.
+    """
+    rs = [pair.get(c, {}).get("median_ratio") for c in columns]
+    if not rs or any(r is None or not r > 0 for r in rs):
+        return None
+    return math.exp(sum(math.log(r) for r in rs) / len(rs))
+
+
 def summarize(rows: Sequence[dict[str, Any]], controllers: Sequence[str],
-              metrics: Sequence[str] = METRICS, *, seed: int = 0,
+              metrics: Sequence[str], *, seed: int = 0,
               n_resamples: int = 2000) -> dict[str, Any]:
-    """Per controller and metric :func:`describe`; per pair of controllers and metric
-    :func:`paired` (rows matched by episode)."""
+    """Per controller and metric column :func:`describe`; per pair of controllers and column
+    :func:`paired` (rows matched by episode). ``metrics`` are columns of one coordinate each
+    (never a sum over coordinates of different units; see the module docstring)."""
     by: dict[str, dict[int, dict[str, Any]]] = {c: {} for c in controllers}
     for r in rows:
         by[r["controller"]][r["episode"]] = r

@@ -34,7 +34,7 @@ import numpy as np
 
 from bench.errors import ConfigError, OutOfRangeError
 from bench.mc import perturb, stats
-from bench.mc.columns import DEFAULT_METRICS, SKIP, TOTAL, column_units, metric_columns
+from bench.mc.columns import DEFAULT_METRICS, SKIP, column_units, metric_columns
 from bench.mc.schedulers import Scheduler, get_scheduler
 from bench.mc.store import read_rows, to_table, write_table
 
@@ -74,8 +74,8 @@ def check_size(n_episodes: int, n_controllers: int, seed: int) -> None:
 
 def check_statistic(scenario: str, controllers: Sequence[str],
                     overrides: dict[str, Any]) -> None:
-    r"""Refuse a study whose statistic (:data:`TOTAL`, the RMS error over t ≥ 1 s) is
-    undefined in every episode: a run without a sample at t ≥ 1 s (the grid
+    r"""Refuse a study whose statistic (``rms_error_after_1s``, the RMS error over t ≥ 1 s
+    per coordinate) is undefined in every episode: a run without a sample at t ≥ 1 s (the grid
     :math:`t_k = k\,T_s`, :math:`k < \operatorname{round}(T/T_s)`, as the loop steps it).
 
     Raises:
@@ -93,9 +93,9 @@ def check_statistic(scenario: str, controllers: Sequence[str],
             while k * ts < 1.0:
                 k += 1
             raise ConfigError(
-                f"duration={dur:g} s: the study's statistic {TOTAL} (RMS error over "
-                f"t >= 1 s) is undefined in every episode of {c} (last sample at "
-                f"t = {t[-1]:g} s); give duration >= {(k + 1) * ts:g}")
+                f"duration={dur:g} s: the study's statistic rms_error_after_1s (RMS "
+                f"error over t >= 1 s, per coordinate) is undefined in every episode of {c} "
+                f"(last sample at t = {t[-1]:g} s); give duration >= {(k + 1) * ts:g}")
 
 
 def study_key(scenario: str, controllers: Sequence[str], seed: int,
@@ -132,7 +132,8 @@ def _flat_draw(draw: dict[str, Any], choice: Sequence[str] = ()) -> dict[str, An
 def flatten_metrics(met: dict[str, Any]) -> dict[str, Any]:
     """Scalar metrics as they are; a list as one column per entry, named by the rule of
     :func:`~bench.evaluation.metric_fields.column_names` (``rms_error[r]``, ``rms_effort[u1]``,
-    ``hf_theta[theta1]``); a mapping as one column per key (``rank_condition[rank]``)."""
+    ``hf_theta[theta1]``); a mapping as one column per key (``rank_condition[rank]``). No
+    column sums over coordinates (metres and radians on the RT robot)."""
     from bench.evaluation.metric_fields import column_names
 
     coords = met["coords"]
@@ -150,9 +151,6 @@ def flatten_metrics(met: dict[str, Any]) -> dict[str, Any]:
                 out[f"{k}[{n}]"] = x
         else:
             out[k] = v
-    r = met["rms_error_after_1s"]
-    out[TOTAL] = (math.sqrt(sum(x * x for x in r))
-                  if r and all(x is not None for x in r) else None)
     return out
 
 

@@ -11,7 +11,9 @@ rows (one per episode and controller) and the summary's statistics:
 - :func:`plot_vs_draws`: the metric against each drawn perturbation, one panel per drawn
   column, a scatter per controller.
 
-Labels and units come from :data:`METRIC_LABELS`, :data:`DRAW_LABELS` and
+Every figure shows one metric column, one coordinate in its own unit (a study has no column
+that sums over coordinates, :mod:`bench.mc.columns`). Labels and units come from
+:data:`METRIC_LABELS`, :data:`DRAW_LABELS` and
 :data:`bench.reporting.style.LABELS`; controller names and colours from
 :mod:`bench.reporting.style` (``docs/figures.md``), as in every other figure.
 :func:`write_study_figures` writes ``DIR/figures/{distribution,paired,draws}.png``; the
@@ -34,14 +36,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from bench.mc.study import TOTAL
 from bench.reporting.plots import save_figure
 from bench.reporting.style import LABELS, display_name, line_style
 
 #: metric column -> axis label with unit (a ``name[coord]`` column: the name's label and the
 #: coordinate's, see :func:`metric_label`)
 METRIC_LABELS = {
-    TOTAL: "RMS error t ≥ 1 s (RSS of coord.) [m, rad]",
     "rms_error": "RMS error",
     "max_error": "max |error|",
     "rms_error_after_1s": "RMS error t ≥ 1 s",
@@ -85,9 +85,12 @@ def _column_label(col: str, labels: dict[str, str], suffix: Callable[[str], str]
     return base + suffix(index) if index else base
 
 
-def metric_label(col: str) -> str:
-    """The axis label of a metric column (``rms_error[phi]``: "RMS error: angle error ... [rad]")."""
-    return _column_label(col, METRIC_LABELS, lambda c: f": {LABELS.get(c, c)}")
+def metric_label(col: str, unit: str | None = None) -> str:
+    """The axis label of a metric column (``rms_error[phi]``: "RMS error: angle error ... [rad]");
+    ``unit`` (``summary.json``'s) is added as ``[unit]`` to a label that has none
+    (``rms_error[q1]`` of an arm: "RMS error: q1 [rad]")."""
+    lab = _column_label(col, METRIC_LABELS, lambda c: f": {LABELS.get(c, c)}")
+    return lab if not unit or lab.endswith("]") else f"{lab} [{unit}]"
 
 
 def draw_label(col: str) -> str:
@@ -121,8 +124,9 @@ def jitter(n: int, width: float = 0.12, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-width, width, n)
 
 
-def plot_distribution(rows: Sequence[Mapping[str, Any]], metric: str = TOTAL, *,
-                      controllers: Sequence[str] | None = None, ax: Any = None) -> Any:
+def plot_distribution(rows: Sequence[Mapping[str, Any]], metric: str, *,
+                      controllers: Sequence[str] | None = None, ax: Any = None,
+                      unit: str | None = None) -> Any:
     """A metric's distribution per controller: a box per controller over the episodes that
     ran their course, each episode a point; the tick label counts the episodes and the
     diverged ones. Returns the figure."""
@@ -148,7 +152,7 @@ def plot_distribution(rows: Sequence[Mapping[str, Any]], metric: str = TOTAL, *,
     ax.set_xticks(pos, ticks, fontsize=8)
     ax.set_xlim(0.4, len(ctrls) + 0.6)
     ax.set_xlabel("controller")
-    ax.set_ylabel(metric_label(metric), fontsize=8)
+    ax.set_ylabel(metric_label(metric, unit), fontsize=8)
     ax.grid(alpha=0.3, axis="y")
     if own:
         fig.tight_layout()
@@ -156,7 +160,7 @@ def plot_distribution(rows: Sequence[Mapping[str, Any]], metric: str = TOTAL, *,
 
 
 def plot_paired(rows: Sequence[Mapping[str, Any]], pairs: Mapping[str, Any],
-                metric: str = TOTAL, *, ax: Any = None) -> Any:
+                metric: str, *, ax: Any = None, unit: str | None = None) -> Any:
     """The paired differences a − b per pair ``"a - b"`` of ``pairs`` (``summary.json``'s
     ``stats.pairs``): the episodes where both ran their course as points, the mean with its
     bootstrap CI (from ``pairs``) as an error bar, zero as a line; under each pair its
@@ -192,7 +196,7 @@ def plot_paired(rows: Sequence[Mapping[str, Any]], pairs: Mapping[str, Any],
     ax.set_xticks(np.arange(1, len(ticks) + 1), ticks, fontsize=8)
     ax.set_xlim(0.4, len(ticks) + 0.8)
     ax.set_xlabel("pair of controllers (Wilcoxon signed-rank p)")
-    ax.set_ylabel(f"paired difference of\n{metric_label(metric)}", fontsize=8)
+    ax.set_ylabel(f"paired difference of\n{metric_label(metric, unit)}", fontsize=8)
     ax.grid(alpha=0.3, axis="y")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
@@ -215,8 +219,8 @@ def draw_columns(rows: Sequence[Mapping[str, Any]], keys: Sequence[str]) -> list
 
 
 def plot_vs_draws(rows: Sequence[Mapping[str, Any]], columns: Sequence[str],
-                  metric: str = TOTAL, *, controllers: Sequence[str] | None = None,
-                  ax: Any = None) -> Any:
+                  metric: str, *, controllers: Sequence[str] | None = None,
+                  ax: Any = None, unit: str | None = None) -> Any:
     """The metric against each drawn column, one panel per column (``ax``: as many axes, or
     None for a grid of three or four columns), a scatter per controller. Returns the
     figure."""
@@ -246,7 +250,7 @@ def plot_vs_draws(rows: Sequence[Mapping[str, Any]], columns: Sequence[str],
         a.tick_params(labelsize=7)
     for a in axes[:n]:
         if a.get_subplotspec() is None or a.get_subplotspec().is_first_col():
-            a.set_ylabel(metric_label(metric), fontsize=7)
+            a.set_ylabel(metric_label(metric, unit), fontsize=7)
     if columns and axes[0].get_legend_handles_labels()[0]:
         axes[0].legend(fontsize=7)
     if own:  # fixed margins [in]: tight_layout would draw the whole grid once more
@@ -269,21 +273,24 @@ def _draw_keys(perturbations: Sequence[str]) -> list[str]:
     return [p.split("=", 1)[0].strip() for p in perturbations]
 
 
-def write_study_figures(folder: str | Path, metric: str = TOTAL) -> list[Path]:
+def write_study_figures(folder: str | Path, metric: str | None = None) -> list[Path]:
     """Write ``folder/figures/{distribution,paired,draws}.png`` of a ``python -m bench mc``
-    study (paired: with two or more controllers; draws: when a drawn value varies)."""
+    study (paired: with two or more controllers; draws: when a drawn value varies) for one
+    metric column (default: the study's first, ``summary.json``'s ``metrics[0]``)."""
     folder = Path(folder)
     rows, summary = load_study(folder)
+    metric = summary["metrics"][0] if metric is None else metric
+    unit = summary.get("column_units", {}).get(metric)
     ctrls = list(summary["controllers"])
     title = f"{summary['scenario']}: {summary['n_episodes']} episodes (seed {summary['seed']})"
     out = []
-    figs = {"distribution": plot_distribution(rows, metric, controllers=ctrls)}
+    figs = {"distribution": plot_distribution(rows, metric, controllers=ctrls, unit=unit)}
     pairs = summary["stats"].get("pairs", {})
     if pairs:
-        figs["paired"] = plot_paired(rows, pairs, metric)
+        figs["paired"] = plot_paired(rows, pairs, metric, unit=unit)
     cols = draw_columns(rows, _draw_keys(summary.get("perturbations", [])))
     if cols:
-        figs["draws"] = plot_vs_draws(rows, cols, metric, controllers=ctrls)
+        figs["draws"] = plot_vs_draws(rows, cols, metric, controllers=ctrls, unit=unit)
     for name, fig in figs.items():
         fig.suptitle(title, fontsize=9)
         fig.tight_layout()

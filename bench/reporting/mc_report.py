@@ -73,20 +73,67 @@ def paragraph(summary: Mapping[str, Any]) -> list[str]:
         "result and are not evaluated over MC (—). `make bench-mc` runs N = 200.", ""]
 
 
+def _coordinate(col: str) -> str:
+    """``rms_error_after_1s[phi]`` -> ``phi``."""
+    return col.split("[", 1)[1].rstrip("]") if "[" in col else col
+
+
+def _num(x: Any) -> str:
+    return "—" if x is None else f"{x:.4g}"
+
+
+def case_lines(case: str, info: Mapping[str, Any]) -> tuple[list[str], list[str]]:
+    """A case's rows of the section's two tables: per controller and coordinate the median
+    [5 %, 95 %] with its unit; per pair and coordinate the median paired ratio with its CI
+    beside the Wilcoxon p, and the pair's geometric mean of the ratios over the coordinates
+    (dimensionless)."""
+    cols, units = info.get("metrics", []), info.get("units", {})
+    per, pairs = info["stats"]["controllers"], info["stats"].get("pairs", {})
+    dist = []
+    for c in info["controllers"]:
+        for col in cols:
+            s = per[c].get(col, {})
+            vals = " | ".join(_num(s.get(k)) for k in ("median", "q05", "q95"))
+            dist.append(f"| {case} | {c} | {_coordinate(col)} | {units.get(col) or '—'} | "
+                        f"{vals} | {s.get('n_diverged', 0)} |")
+    eff = []
+    for p, st in pairs.items():
+        for col in cols:
+            s = st.get(col, {})
+            ci = ("" if s.get("ratio_ci_low") is None else
+                  f" [{s['ratio_ci_low']:.3g}, {s['ratio_ci_high']:.3g}]")
+            eff.append(f"| {case} | {p} | {_coordinate(col)} | "
+                       f"{_num(s.get('median_ratio'))}{ci} | {_num(s.get('wilcoxon_p'))} | "
+                       f"{s.get('n', 0)} |")
+        g = info.get("ratio_geomean", {}).get(p)
+        eff.append(f"| {case} | {p} | all (geometric mean) | {_num(g)} | — | — |")
+    return dist, eff
+
+
 def section(summary: Mapping[str, Any], figs: Sequence[Mapping[str, Any]]) -> list[str]:
-    """The report's robustness section: what was run, per case the controllers' statistics,
-    the figures."""
+    """The report's robustness section: what was run, per case the controllers' statistics
+    per coordinate with their units, the pairs' effect sizes, the figures."""
     out = ["", f"## {TITLE}", "",
            f"{summary['episodes']} perturbed episodes per run (seed {summary['seed']}); "
            f"{summary['computed']} runs computed, {summary['reused']} reused from "
-           "`robustness/runs.parquet`. Per case: the RMS error t ≥ 1 s over all coordinates "
-           "(median [5 %, 95 %] over the episodes; diverged episodes counted, not averaged).",
-           "", "| case | controller | median | 5 % | 95 % | diverged |", "|---|---|---|---|---|---|"]
+           "`robustness/runs.parquet`. Per case and coordinate: the RMS error t ≥ 1 s in the "
+           "coordinate's unit (median [5 %, 95 %] over the episodes; diverged episodes "
+           "counted, not averaged). Coordinates of different units are never summed.",
+           "", "| case | controller | coordinate | unit | median | 5 % | 95 % | diverged |",
+           "|---|---|---|---|---|---|---|---|"]
+    effects: list[str] = []
     for case, info in summary.get("cases", {}).items():
-        for c in info["controllers"]:
-            s = info["stats"]["controllers"][c].get("rms_error_after_1s_total", {})
-            vals = [("—" if s.get(k) is None else f"{s[k]:.4g}") for k in ("median", "q05", "q95")]
-            out.append(f"| {case} | {c} | " + " | ".join(vals) + f" | {s.get('n_diverged', 0)} |")
+        dist, eff = case_lines(case, info)
+        out += dist
+        effects += eff
+    if effects:
+        out += ["", "Per pair a − b and coordinate: the median over the episodes of the paired "
+                "ratio a / b of the RMS error t ≥ 1 s with its 95 % bootstrap CI (the effect "
+                "size, unit-free) beside the Wilcoxon signed-rank p of the differences; *all* "
+                "is the geometric mean of the coordinates' median ratios, a dimensionless "
+                "summary that weighs every coordinate alike whatever its unit.",
+                "", "| case | pair | coordinate | median ratio [95 % CI] | Wilcoxon p | n |",
+                "|---|---|---|---|---|---|", *effects]
     out.append("")
     for f in figs:
         out += [f"**{f['caption']}**", "", f"![{f['caption']}]({f['file']})", ""]

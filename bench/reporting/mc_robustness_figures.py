@@ -1,8 +1,9 @@
 """Figures of the robustness study (:mod:`bench.mc.claims`) in the report: each claim's checks
 over the perturbed episodes against their thresholds (:func:`plot_check_values`), and per
 case of the study the Monte Carlo figures of :mod:`bench.reporting.mc_figures` (distribution,
-paired differences, the metric against the draws). :func:`robustness_figures` writes the
-report's ``figures/mc_*.png``.
+paired differences, the metric against the draws), one coordinate at a time in its own unit
+(the RMS error t ≥ 1 s of ``r`` [m] and of ``phi`` [rad] on the RT robot, never their sum).
+:func:`robustness_figures` writes the report's ``figures/mc_*.png``.
 """
 
 from __future__ import annotations
@@ -97,9 +98,8 @@ def robustness_figures(folder: Path, summary: Mapping[str, Any],
                        sub: str = "robustness") -> list[dict[str, str]]:
     """The report's robustness figures: the check values of every claim with a measured
     check, one panel per claim (``figures/mc_checks.png``), and for each case of
-    ``summary["figures"]`` its distribution and paired differences
-    (``figures/mc_<case>.png``) and its metric against the draws
-    (``figures/mc_<case>_draws.png``). Returns ``[{file, caption}]``."""
+    ``summary["figures"]`` its figures per coordinate (:func:`case_figures`). Returns
+    ``[{file, caption}]``."""
     import pyarrow.parquet as pq
 
     out: list[dict[str, str]] = []
@@ -126,29 +126,50 @@ def robustness_figures(folder: Path, summary: Mapping[str, Any],
     want = [c for c in summary.get("figures", []) if c in cases]
     rows = pq.read_table(folder / sub / "runs.parquet").to_pylist() if want else []
     for case in want:
-        info = cases[case]
-        crow = [r for r in rows if r["group"] == info["group"] and r["run_id"] in info["runs"]
-                and r["episode"] < n]
-        ctrls, slug = info["controllers"], re.sub(r"[^\w.-]", "_", case)
-        pairs = info["stats"].get("pairs", {})
-        fig, axes = plt.subplots(1, 2 if pairs else 1, figsize=(10.0 if pairs else 6.4, 3.8),
-                                 squeeze=False)
-        plot_distribution(crow, controllers=ctrls, ax=axes[0, 0])
+        out += case_figures(folder, case, cases[case], rows, n)
+    return out
+
+
+def case_figures(folder: Path, case: str, info: Mapping[str, Any],
+                 rows: Sequence[Mapping[str, Any]], n: int) -> list[dict[str, str]]:
+    """A case's figures, one row of panels per coordinate (``info["metrics"]``: the RMS error
+    t ≥ 1 s of each coordinate, in its own unit; never their sum): the distribution per
+    controller and the paired differences (``figures/mc_<case>.png``), and per coordinate
+    its metric against each drawn value (``figures/mc_<case>_draws_<coordinate>.png``: one
+    figure each, as a case draws many values). Returns ``[{file, caption}]``."""
+    crow = [r for r in rows if r["group"] == info["group"] and r["run_id"] in info["runs"]
+            and r["episode"] < n]
+    ctrls, slug = info["controllers"], re.sub(r"[^\w.-]", "_", case)
+    cols = list(info.get("metrics", []))
+    if not cols:
+        return []
+    pairs = info["stats"].get("pairs", {})
+    k = len(cols)
+    fig, axes = plt.subplots(k, 2 if pairs else 1, figsize=(10.0 if pairs else 6.4, 3.4 * k),
+                             squeeze=False)
+    for j, col in enumerate(cols):
+        unit = info.get("units", {}).get(col)
+        plot_distribution(crow, col, controllers=ctrls, ax=axes[j, 0], unit=unit)
         if pairs:
-            plot_paired(crow, pairs, ax=axes[0, 1])
-        fig.suptitle(f"{case}: {n} perturbed episodes", fontsize=9)
-        fig.tight_layout()
-        save_figure(fig, folder / "figures" / f"mc_{slug}.png")
-        out.append({"file": f"figures/mc_{slug}.png",
-                    "caption": f"{case}: RMS error t ≥ 1 s over {n} perturbed episodes per "
-                               "controller, and the paired differences (mean, 95 % bootstrap "
-                               "CI, Wilcoxon p)"})
-        cols = draw_columns(crow, info["perturbations"])
-        if cols:
-            fig = plot_vs_draws(crow, cols, controllers=ctrls)
-            fig.suptitle(f"{case}: RMS error t ≥ 1 s against each drawn value", fontsize=9)
-            save_figure(fig, folder / "figures" / f"mc_{slug}_draws.png")
-            out.append({"file": f"figures/mc_{slug}_draws.png",
-                        "caption": f"{case}: RMS error t ≥ 1 s against each drawn "
-                                   "perturbation, per controller"})
+            plot_paired(crow, pairs, col, ax=axes[j, 1], unit=unit)
+    fig.suptitle(f"{case}: {n} perturbed episodes", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, folder / "figures" / f"mc_{slug}.png")
+    out = [{"file": f"figures/mc_{slug}.png",
+            "caption": f"{case}: RMS error t ≥ 1 s per coordinate (one row each, in its unit) "
+                       f"over {n} perturbed episodes per controller, and the paired "
+                       "differences (mean, 95 % bootstrap CI, Wilcoxon p, median paired "
+                       "ratio)"}]
+    draws = draw_columns(crow, info["perturbations"])
+    for col in cols if draws else []:
+        coord = col.split("[", 1)[1].rstrip("]") if "[" in col else col
+        unit = info.get("units", {}).get(col) or "—"
+        fig = plot_vs_draws(crow, draws, col, controllers=ctrls, unit=info["units"].get(col))
+        fig.suptitle(f"{case}: RMS error t ≥ 1 s of {coord} [{unit}] against each drawn "
+                     "value", fontsize=9)
+        name = f"mc_{slug}_draws_{re.sub(r'[^\w.-]', '_', coord)}.png"
+        save_figure(fig, folder / "figures" / name)
+        out.append({"file": f"figures/{name}",
+                    "caption": f"{case}: RMS error t ≥ 1 s of {coord} [{unit}] against each "
+                               "drawn perturbation, per controller"})
     return out

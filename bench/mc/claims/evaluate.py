@@ -2,7 +2,11 @@
 every episode's runs, as ``make bench`` evaluates it on the nominal runs
 (:func:`bench.evaluation.claims.evaluate_claims`), turned into each check's robustness and
 the claim's label (:mod:`bench.evaluation.robustness`); and the statistics per case over the
-episodes (:func:`bench.mc.stats.summarize`).
+episodes (:func:`bench.mc.stats.summarize`) of the RMS error after 1 s per coordinate
+(:data:`CASE_METRIC`: ``rms_error_after_1s[r]`` [m] beside ``rms_error_after_1s[phi]`` [rad]
+on the RT robot, never their sum), with per pair of controllers the geometric mean over the
+coordinates of the median paired ratios (:func:`bench.mc.stats.geometric_mean_ratio`,
+unit-free).
 
 Checks of a kind in :data:`NOT_OVER_MC` (``study``: it reads a whole study's result, which an
 episode does not have) are not evaluated over MC.
@@ -17,9 +21,12 @@ from bench.evaluation import robustness as rb
 from bench.evaluation.claims import evaluate_claims
 from bench.experiments.runid import RunId
 from bench.mc import stats
+from bench.mc.columns import coordinate_columns
 from bench.mc.claims.plan import Prepared, claim_runs
 from bench.mc.claims.runs import case_of
 
+#: the per-coordinate metric whose statistics :func:`case_stats` gives per case
+CASE_METRIC = "rms_error_after_1s"
 #: kinds of check not evaluated over episodes, and why
 NOT_OVER_MC = {"study": "not evaluated over MC: it reads a whole study's result (kind study)"}
 
@@ -79,7 +86,9 @@ def evaluate(prep: Prepared, rows: Mapping[tuple[str, int, str], dict[str, Any]]
 def case_stats(prep: Prepared, rows: Mapping[tuple[str, int, str], dict[str, Any]]
            ) -> dict[str, Any]:
     """Per case (a run without its controller) of each group: its controllers, the keys
-    drawn and :func:`bench.mc.stats.summarize` over the episodes."""
+    drawn, the columns of :data:`CASE_METRIC` (``metrics``, one per coordinate) with their
+    ``units``, :func:`bench.mc.stats.summarize` of them over the episodes (``stats``) and per
+    pair the geometric mean of the per-coordinate median ratios (``ratio_geomean``)."""
     out: dict[str, Any] = {}
     for g in prep.groups.values():
         by: dict[str, list[RunId]] = {}
@@ -91,8 +100,13 @@ def case_stats(prep: Prepared, rows: Mapping[tuple[str, int, str], dict[str, Any
             crow = [rows[(g.name, i, str(r))] for i in range(prep.plan.episodes) for r in rids
                     if (g.name, i, str(r)) in rows]
             keys = list(dict.fromkeys(k for r in rids for k in g.readers[str(r)]))
+            units = coordinate_columns(CASE_METRIC, _metrics_row(crow[0])) if crow else {}
+            cols = list(units)
+            st = stats.summarize(crow, ctrls, cols, seed=prep.plan.seed,
+                                 n_resamples=prep.plan.n_resamples)
             out[name] = {"group": g.name, "scenario": rids[0].scenario, "controllers": ctrls,
                          "runs": [str(r) for r in rids], "perturbations": keys,
-                         "stats": stats.summarize(crow, ctrls, seed=prep.plan.seed,
-                                                  n_resamples=prep.plan.n_resamples)}
+                         "metrics": cols, "units": units, "stats": st,
+                         "ratio_geomean": {p: stats.geometric_mean_ratio(v, cols)
+                                           for p, v in st["pairs"].items()}}
     return out
