@@ -1256,7 +1256,7 @@ def _store_rows() -> list[dict[str, Any]]:
             rows.append({"episode": i, "controller": c, "episode_seed": 100 + i,
                          "kelly.lambda": 5.0 + i, "complete": True, "diverged": False,
                          "diverged_reason": None, "rms_error[r]": 0.01 * (i + 1),
-                         "rms_error_after_1s_total": (None if i == 2 else 0.02 * (i + 1))})
+                         "rms_error_after_1s[r]": (None if i == 2 else 0.02 * (i + 1))})
     return rows
 
 

@@ -54,6 +54,7 @@ def test_determinism_and_jobs(tmp_path):
     assert s["metrics"] == ["rms_error_after_1s[r]", "rms_error_after_1s[phi]"]
     assert s["units"] == {"rms_error_after_1s[r]": "m", "rms_error_after_1s[phi]": "rad"}
     assert "rms_error_after_1s_total" not in s["stats"]["controllers"]["kelly"]  # m + rad
+    assert not [c for c in a.column_names if c.endswith("_total")]  # no m + rad column
     assert s["stats"]["controllers"]["kelly"]["rms_error_after_1s[phi]"]["n"] == 6
     # another seed draws other values
     d = _table(run_study(SC, CTRL, 6, 8, PERT, tmp_path / "d", overrides=BASE, n_resamples=50))
@@ -116,7 +117,7 @@ def test_diverged_counted_not_averaged(tmp_path):
     out = run_study(SC, CTRL, 6, 2, pert, tmp_path / "dv", overrides=BASE, n_resamples=100)
     rows = _table(out).to_pylist()
     k = [r for r in rows if r["controller"] == "kelly"]
-    assert all(r["diverged"] for r in k) and all(r["rms_error_after_1s_total"] is None for r in k)
+    assert all(r["diverged"] for r in k) and all(r["rms_error_after_1s[r]"] is None for r in k)
     assert all(r["diverged_reason"] and r["diverged_at"] > 0 for r in k)
     s = json.loads((out / "summary.json").read_text())["stats"]
     for col in ("rms_error_after_1s[r]", "rms_error_after_1s[phi]"):
@@ -199,3 +200,19 @@ def test_paired_ratio_is_the_median_ratio_with_its_bootstrap_ci():
     tiny = stats.paired(list(b + 1e-7), list(b), n_resamples=999)
     assert tiny["wilcoxon_p"] == pytest.approx(2 / 2**7)  # every sign positive: p = 2/2^n
     assert tiny["median_ratio"] == pytest.approx(1.0, abs=1e-7) and tiny["median_ratio"] > 1
+
+
+def test_geometric_mean_ratio_is_dimensionless_and_unit_free():
+    """One number over coordinates of different units: the geometric mean of the
+    per-coordinate median paired ratios; r in mm instead of m does not change it."""
+    b_r, b_phi = np.array([1e-3, 2e-3, 3e-3, 4e-3]), np.array([0.1, 0.2, 0.3, 0.4])
+    cols = ["e[r]", "e[phi]"]
+
+    def pair(scale_r: float) -> dict:
+        return {"e[r]": stats.paired(list(2 * scale_r * b_r), list(scale_r * b_r), n_resamples=99),
+                "e[phi]": stats.paired(list(8 * b_phi), list(b_phi), n_resamples=99)}
+
+    assert stats.geometric_mean_ratio(pair(1.0), cols) == pytest.approx(4.0)  # sqrt(2 · 8)
+    assert stats.geometric_mean_ratio(pair(1e3), cols) == pytest.approx(4.0)
+    assert stats.geometric_mean_ratio({"e[r]": {"median_ratio": None}}, ["e[r]"]) is None
+    assert stats.geometric_mean_ratio({}, []) is None

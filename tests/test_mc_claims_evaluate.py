@@ -49,6 +49,13 @@ def test_every_check_is_the_claims_own_measure_per_episode(tiny_robustness: dict
     assert claim["label"] in ("robust", "fragile")
     assert set(summary["cases"]) == {"rt-equivalent", "B2-theta0__rt-motor__theta0_fraction=0.0",
                                      "B2-theta0__rt-motor__theta0_fraction=1.0"}
-    st = summary["cases"]["rt-equivalent"]["stats"]
-    assert st["controllers"]["kelly"]["rms_error_after_1s_total"]["n"] == 0  # 0.3 s: no t ≥ 1 s
+    case = summary["cases"]["rt-equivalent"]
+    # per coordinate with its unit, never m + rad summed
+    assert case["metrics"] == ["rms_error_after_1s[r]", "rms_error_after_1s[phi]"]
+    assert case["units"] == {"rms_error_after_1s[r]": "m", "rms_error_after_1s[phi]": "rad"}
+    st = case["stats"]
+    for col in case["metrics"]:
+        assert st["controllers"]["kelly"][col]["n"] == 0  # 0.3 s: no t ≥ 1 s
+    assert not [k for k in st["controllers"]["kelly"] if k.endswith("_total")]
+    assert case["ratio_geomean"] == {"kelly - slotine_li": None}  # no ratio without values
     assert "kelly - slotine_li" in st["pairs"]

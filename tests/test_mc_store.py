@@ -60,7 +60,7 @@ def _set(table: pa.Table, name: str, values) -> pa.Table:
 
 
 def _zeroed(t):
-    col = "rms_error_after_1s_total"
+    col = "rms_error_after_1s[r]"
     return _set(t, col, [0.0, *t.column(col).to_pylist()[1:]])
 
 
@@ -71,7 +71,7 @@ def _swapped(t):
 
 
 def _dropped(t):
-    return t.drop_columns(["rms_error_after_1s_total"])
+    return t.drop_columns(["rms_error_after_1s[r]"])
 
 
 def _string_episode(t):

@@ -70,3 +70,27 @@ def test_the_claims_table_column_paragraph_and_section(tiny_robustness: dict[str
     assert "data:image" not in html  # linked, not embedded
     assert sorted(set(re.findall(r'<img [^>]*src="([^"]+)"', html))) == sorted(f["file"] for f in figs)
     assert "<th>robustness</th>" in html
+
+
+def test_the_sections_tables_are_per_coordinate_with_units() -> None:
+    """The robustness section shows each coordinate in its own unit and, per pair, the median
+    paired ratio with its CI beside the Wilcoxon p; never a sum of m and rad."""
+    cols = ["rms_error_after_1s[r]", "rms_error_after_1s[phi]"]
+    d = {"median": 1e-3, "q05": 5e-4, "q95": 2e-3, "n_diverged": 1}
+    pr = {"n": 12, "median_ratio": 0.5, "ratio_ci_low": 0.4, "ratio_ci_high": 0.6,
+          "wilcoxon_p": 0.0005}
+    info = {"controllers": ["kelly", "slotine_li"], "metrics": cols,
+            "units": {cols[0]: "m", cols[1]: "rad"}, "ratio_geomean": {"kelly - slotine_li": 0.5},
+            "stats": {"controllers": {c: {k: d for k in cols} for c in ("kelly", "slotine_li")},
+                      "pairs": {"kelly - slotine_li": {k: pr for k in cols}}}}
+    dist, eff = mc_report.case_lines("rt-motor", info)
+    assert dist[0] == "| rt-motor | kelly | r | m | 0.001 | 0.0005 | 0.002 | 1 |"
+    assert dist[1].startswith("| rt-motor | kelly | phi | rad | ")
+    assert len(dist) == 4
+    assert eff == ["| rt-motor | kelly - slotine_li | r | 0.5 [0.4, 0.6] | 0.0005 | 12 |",
+                   "| rt-motor | kelly - slotine_li | phi | 0.5 [0.4, 0.6] | 0.0005 | 12 |",
+                   "| rt-motor | kelly - slotine_li | all (geometric mean) | 0.5 | — | — |"]
+    md = "\n".join(mc_report.section({"episodes": 12, "seed": 1, "computed": 0, "reused": 0,
+                                      "cases": {"rt-motor": info}}, []))
+    assert "| case | controller | coordinate | unit | median | 5 % | 95 % | diverged |" in md
+    assert "median ratio [95 % CI] | Wilcoxon p" in md and "_total" not in md

@@ -17,10 +17,13 @@ PNG = b"\x89PNG\r\n\x1a\n"
 def test_robustness_figures(tiny_robustness: dict[str, Any]) -> None:
     root, summary = tiny_robustness["root"], tiny_robustness["summary"]
     figs = rf.robustness_figures(root, summary)
+    # the case's figures: one coordinate per row (r [m], phi [rad]), the draws one file each
     assert [f["file"] for f in figs] == ["figures/mc_checks.png", "figures/mc_rt-equivalent.png",
-                                        "figures/mc_rt-equivalent_draws.png"]
+                                        "figures/mc_rt-equivalent_draws_r.png",
+                                        "figures/mc_rt-equivalent_draws_phi.png"]
     for f in figs:
         assert (root / f["file"]).read_bytes()[:8] == PNG and f["caption"]
+    assert "r [m]" in figs[2]["caption"] and "phi [rad]" in figs[3]["caption"]
     # the check panel: one row per measured check, the thresholds drawn where the rule says
     import pyarrow.parquet as pq
 
@@ -54,3 +57,16 @@ def test_a_long_check_name_is_wrapped_on_two_lines():
     assert len(lines) == 3 and lines[0].startswith("5: max |θ̄ − θ|/|θ|")
     assert lines[1].endswith("…") and all(len(x) <= rf.NAME_WIDTH + 3 for x in lines[:2])
     assert lines[2] == "robust, holds (11/12 hold, < 0.05)"
+
+
+def test_a_cases_panels_are_one_coordinate_each_in_its_unit(tiny_robustness: dict[str, Any],
+                                                             monkeypatch) -> None:
+    root, summary = tiny_robustness["root"], tiny_robustness["summary"]
+    info = summary["cases"]["rt-equivalent"]
+    made = []
+    monkeypatch.setattr(rf, "save_figure", lambda fig, path: made.append(fig))
+    rf.case_figures(root, "rt-equivalent", info, [], summary["episodes"])
+    labels = [a.get_ylabel() for a in made[0].axes]
+    assert len(labels) == 4  # 2 coordinates x (distribution, paired)
+    assert "[m]" in labels[0] and "[m]" in labels[1] and "[rad]" in labels[2] and "[rad]" in labels[3]
+    plt.close("all")

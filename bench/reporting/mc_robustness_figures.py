@@ -28,6 +28,8 @@ from bench.reporting.plots import save_figure
 NAME_WIDTH, NAME_LINES = 46, 2
 #: the height of one check's row [in] (three lines of labels)
 ROW_IN = 0.62
+#: characters a figure's file name may not hold (replaced by "_")
+_SAFE = re.compile(r"[^\w.-]")
 #: the robustness study's check values on a log axis when all are positive and they span more
 #: than this factor
 LOG_SPAN = 20.0
@@ -139,7 +141,7 @@ def case_figures(folder: Path, case: str, info: Mapping[str, Any],
     figure each, as a case draws many values). Returns ``[{file, caption}]``."""
     crow = [r for r in rows if r["group"] == info["group"] and r["run_id"] in info["runs"]
             and r["episode"] < n]
-    ctrls, slug = info["controllers"], re.sub(r"[^\w.-]", "_", case)
+    ctrls, slug = info["controllers"], _SAFE.sub("_", case)
     cols = list(info.get("metrics", []))
     if not cols:
         return []
@@ -167,7 +169,7 @@ def case_figures(folder: Path, case: str, info: Mapping[str, Any],
         fig = plot_vs_draws(crow, draws, col, controllers=ctrls, unit=info["units"].get(col))
         fig.suptitle(f"{case}: RMS error t ≥ 1 s of {coord} [{unit}] against each drawn "
                      "value", fontsize=9)
-        name = f"mc_{slug}_draws_{re.sub(r'[^\w.-]', '_', coord)}.png"
+        name = f"mc_{slug}_draws_{_SAFE.sub('_', coord)}.png"
         save_figure(fig, folder / "figures" / name)
         out.append({"file": f"figures/{name}",
                     "caption": f"{case}: RMS error t ≥ 1 s of {coord} [{unit}] against each "
