@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from bench.mc.study import run_study
+from bench.reporting import mc_figures as mf
 
 #: a metric column of one coordinate (a study has no column summing over coordinates)
 COL = "rms_error_after_1s[r]"
-from bench.reporting import mc_figures as mf
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -21,9 +21,9 @@ from bench.evaluation import robustness as rb
 from bench.evaluation.claims import evaluate_claims
 from bench.experiments.runid import RunId
 from bench.mc import stats
-from bench.mc.columns import coordinate_columns
 from bench.mc.claims.plan import Prepared, claim_runs
 from bench.mc.claims.runs import case_of
+from bench.mc.columns import coordinate_columns
 
 #: the per-coordinate metric whose statistics :func:`case_stats` gives per case
 CASE_METRIC = "rms_error_after_1s"
