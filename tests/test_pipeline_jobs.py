@@ -44,9 +44,9 @@ def test_filters():
 def test_chapters_include_the_studies():
     """Importing the job list registers the studies, whose chapters count ("arms", "tar"); the
     panda-real chapter comes with the optional Panda (the extra 'arms')."""
-    from bench.robots import panda
+    from bench.robots import panda_files
 
-    real = ["panda-real"] if panda.available() else []
+    real = ["panda-real"] if panda_files.available() else []
     assert sorted(chapters()) == sorted(["3", "4", "5", "arms", "tar", *real])
     with pytest.raises(UnknownNameError, match=r"unknown chapter .9.; valid: 3, 4, 5, arms, "):
         all_jobs(only=["9"])

@@ -18,7 +18,7 @@ from bench.robots import ROBOTS
 from bench.robots.arm.check import ArmModelError
 from bench.robots.arm.robot import arm_robot
 from bench.robots.arm.urdf import prepare_urdf
-from bench.robots.panda import available
+from bench.robots.panda_files import available
 from tests.arm_robots import DATA, mass_and_bias
 
 VENDOR = DATA / "vendor2r.urdf"
@@ -124,7 +124,7 @@ def test_a_locked_joint_is_fixed_at_its_value() -> None:
 def test_example_robot_data_packages_resolve() -> None:
     """``package://example-robot-data/...`` resolves through the file's ancestors: UR5's
     meshes are all found (no note)."""
-    from bench.robots.panda import source_dir
+    from bench.robots.panda_files import source_dir
 
     ur5 = source_dir().parent / "ur_description" / "urdf" / "ur5_robot.urdf"
     assert prepare_urdf(ur5).notes == ()

@@ -31,7 +31,7 @@ from bench.experiments.scenarios import Scenario
 from bench.robots import ROBOTS
 from bench.robots.arm.robot import ArmRobot, arm_robot
 from bench.robots.arm.urdf import prepare_urdf
-from bench.robots.panda import available
+from bench.robots.panda_files import available
 from tests.arm_robots import mass_and_bias
 
 pytestmark = pytest.mark.skipif(not available(), reason="example-robot-data (extra arms) missing")
@@ -55,7 +55,7 @@ REL = 1e-9
 
 
 def robots_dir() -> Path:
-    from bench.robots.panda import source_dir
+    from bench.robots.panda_files import source_dir
 
     return source_dir().parent
 

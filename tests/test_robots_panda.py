@@ -1,6 +1,7 @@
-"""The Franka Panda robot (bench/robots/panda.py, optional extra ``arms``): the cleaned model
-against Pinocchio's reading of the same URDF, the base parameters, the trajectory, computed
-torque with exact parameters, every controller, the proposed scenarios.
+"""The Franka Panda robot (bench/robots/panda.py and its files, bench/robots/panda_files.py;
+optional extra ``arms``): the cleaned model against Pinocchio's reading of the same URDF, the
+base parameters, the trajectory, computed torque with exact parameters, every controller, the
+proposed scenarios.
 
 Skipped without ``example-robot-data`` (its 6.0.0 wheel has no Python module: the check is
 the package metadata, as in the robot module). The closed-loop bound is that of
@@ -29,8 +30,6 @@ from bench.experiments.scenarios import Scenario
 from bench.robots import get_robot
 from bench.robots.panda import (
     COULOMB,
-    FLANGE,
-    JOINTS,
     PAYLOAD,
     PHI1,
     PHI2,
@@ -38,11 +37,9 @@ from bench.robots.panda import (
     Q_READY,
     QD_MAX,
     Panda,
-    cache_dir,
-    model_files,
     panda_scenarios,
-    source_dir,
 )
+from bench.robots.panda_files import FLANGE, JOINTS, cache_dir, model_files, source_dir
 from bench.robots.puma560 import OMEGA
 
 REL = 1e-12

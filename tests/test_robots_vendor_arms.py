@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from bench.robots.panda import available
+from bench.robots.panda_files import available
 
 needs_arms = pytest.mark.skipif(not available(), reason="example-robot-data (extra arms) missing")
 

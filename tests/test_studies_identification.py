@@ -58,7 +58,7 @@ def panda(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     quarter outside the part of the trajectory fitted: 10 s gave up to 11 % above σ_τ), 3 s of
     Slotine-Li from each start."""
     from bench.pipeline.execute import execute, stamp
-    from bench.robots.panda import available
+    from bench.robots.panda_files import available
     from bench.studies.identification import run_identification_study
 
     if not available():

@@ -105,9 +105,9 @@ def test_no_scene_geom_has_the_desired_green(scene: str) -> None:
 
 
 def test_panda_scene_has_no_desired_green() -> None:
-    from bench.robots import panda
+    from bench.robots import panda_files
 
-    if not panda.available():
+    if not panda_files.available():
         pytest.skip("example-robot-data (extra 'arms') is not installed: no Panda")
     from bench.experiments.scenarios import get_scenario
 

@@ -20,9 +20,10 @@ above the 1-ms step (README: the step-halving check). Joint ranges and the datas
 limits (87 / 12 N m, MuJoCo's ``actuatorfrcrange``) are the plant's.
 
 **The controllers' model** is the vendor's: the ``panda`` robot's URDF
-(:mod:`bench.robots.panda`, example-robot-data's franka_description), in the same frames (the
-URDF's joint origins are the modified-DH rows, checked by the tests), without rotor-inertia
-columns and, unless ``estimate_friction``, without friction columns. Its base parameters
+(:mod:`bench.robots.panda`, example-robot-data's franka_description, cleaned by
+:mod:`bench.robots.panda_files`), in the same frames (the URDF's joint origins are the
+modified-DH rows, checked by the tests), without rotor-inertia columns and, unless
+``estimate_friction``, without friction columns. Its base parameters
 :math:`\\theta_b = K\\pi` (the vendor model's :math:`K`) give the estimates' start
 (``theta0_fraction`` × :meth:`PandaReal.theta_nominal`) and the truth
 (:meth:`PandaReal.theta_true`: :math:`K` times the table's standard parameters; the friction
@@ -45,7 +46,7 @@ import numpy as np
 from bench.errors import ConfigError
 from bench.robots.arm.plant import ArmPlant
 from bench.robots.base import ChapterNote, Declaration, ScenarioDecl
-from bench.robots.panda import available as vendor_available
+from bench.robots.panda_files import available as vendor_available
 from bench.robots.panda_real_data import (
     GAZ_DURATION,
     GAZ_PERIOD,
@@ -203,8 +204,8 @@ if vendor_available():
     from bench.robots.arm.params import ArmParams
     from bench.robots.arm.robot import ArmRobot
     from bench.robots.base import register_robot
-    from bench.robots.panda import JOINTS as VENDOR_JOINTS
-    from bench.robots.panda import model_files as vendor_files
+    from bench.robots.panda_files import JOINTS as VENDOR_JOINTS
+    from bench.robots.panda_files import model_files as vendor_files
     from bench.robots.panda_real_data import equivalent_coulomb
     from bench.robots.perturbation import KEYS, PlantLayout
     from bench.robots.puma560 import OMEGA as _OMEGA

@@ -1,8 +1,8 @@
 """Vendor arms as their makers ship them: the UR5 and the xArm7 of ``example-robot-data``.
 
 Registered only when the optional package ``example-robot-data`` is installed (the extra
-``arms``, :func:`bench.robots.panda.available`); without it this module registers nothing and
-records ``ur5`` and ``xarm7`` as robots of that extra (``ur5-*`` asked for: the extra to
+``arms``, :func:`bench.robots.panda_files.available`); without it this module registers nothing
+and records ``ur5`` and ``xarm7`` as robots of that extra (``ur5-*`` asked for: the extra to
 install, not "unknown").
 
 **The files, unedited.** ``ur_description/urdf/ur5_robot.urdf`` (Universal Robots' ROS-Industrial
@@ -45,7 +45,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.robots.base import ScenarioDecl
-from bench.robots.panda import available
+from bench.robots.panda_files import available
 
 #: the vendor arms: name -> (file relative to example-robot-data's robots/ folder, label)
 ARMS = {"ur5": ("ur_description/urdf/ur5_robot.urdf", "UR5"),
@@ -64,7 +64,7 @@ def robot_file(name: str) -> Path:
     Raises:
         FileNotFoundError: the package or the file is missing.
     """
-    from bench.robots.panda import source_dir
+    from bench.robots.panda_files import source_dir
 
     path = source_dir().parent / ARMS[name][0]
     if not path.is_file():

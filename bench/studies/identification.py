@@ -34,7 +34,7 @@ import numpy as np
 
 from bench.experiments.runid import RunId
 from bench.results.npz import load_run
-from bench.robots.panda import available as vendor_available
+from bench.robots.panda_files import available as vendor_available
 from bench.studies.registry import Job, Runner, StudyFn, study
 
 CHAPTER = "arms"
