@@ -73,7 +73,7 @@ def arm() -> Any:
     """The test arm ``tests/data/arms/arm3.xml`` registered as ``test_arm3`` (unregistered
     afterwards; see ``tests/arm_robots.py``)."""
     from bench.robots import ROBOTS
-    from bench.robots.arm.robot import arm_robot
+    from bench.robots.arm.from_file import arm_robot
     from tests.arm_robots import ARM3, NAME, Q0
 
     cls = arm_robot(NAME, ARM3, q_start=Q0, qd_limit=(1.0, 0.8, 1.2))
@@ -86,7 +86,7 @@ def urdf_arm() -> Any:
     """The planar 2R test arm ``tests/data/arms/planar2r.urdf`` registered as
     ``test_planar2r`` (unregistered afterwards)."""
     from bench.robots import ROBOTS
-    from bench.robots.arm.robot import arm_robot
+    from bench.robots.arm.from_file import arm_robot
     from tests.arm_robots import NAME_URDF, URDF
 
     cls = arm_robot(NAME_URDF, URDF, q_start=(0.2, 0.4))

@@ -94,7 +94,7 @@ def test_a_user_model_file_is_part_of_the_key(tmp_path):
 
     from bench.results.key import config_hash, model_files
     from bench.robots import ROBOTS
-    from bench.robots.arm.robot import arm_robot
+    from bench.robots.arm.from_file import arm_robot
 
     f = tmp_path / "mine.xml"
     src = (Path(__file__).with_name("data") / "arms" / "arm3.xml").read_text()

@@ -11,7 +11,7 @@ import pytest
 from bench.errors import ConfigError
 from bench.robots import ROBOTS
 from bench.robots.arm.check import ArmModelError, inspect_arm
-from bench.robots.arm.robot import arm_robot
+from bench.robots.arm.from_file import arm_robot
 from dynamics.structure import ModelStructureError
 from tests.arm_robots import ARM3
 

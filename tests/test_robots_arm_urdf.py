@@ -16,7 +16,7 @@ import pytest
 from bench.cli.main import main
 from bench.robots import ROBOTS
 from bench.robots.arm.check import ArmModelError
-from bench.robots.arm.robot import arm_robot
+from bench.robots.arm.from_file import arm_robot
 from bench.robots.arm.urdf import prepare_urdf
 from bench.robots.panda_files import available
 from tests.arm_robots import DATA, mass_and_bias

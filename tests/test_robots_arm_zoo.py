@@ -29,7 +29,8 @@ import pytest
 from bench.experiments.episode import run_episode
 from bench.experiments.scenarios import Scenario
 from bench.robots import ROBOTS
-from bench.robots.arm.robot import ArmRobot, arm_robot
+from bench.robots.arm.from_file import arm_robot
+from bench.robots.arm.robot import ArmRobot
 from bench.robots.arm.urdf import prepare_urdf
 from bench.robots.panda_files import available
 from tests.arm_robots import mass_and_bias

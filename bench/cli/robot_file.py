@@ -1,11 +1,12 @@
 """``run --robot-file PATH``: a user's arm from its model file alone, no code.
 
-The file (MJCF or URDF with hinge/slide joints) becomes a robot (:func:`bench.robots.arm.robot.arm_robot`:
-torque actuators added, the controller's model with its base parameters from the same file,
-checked against MuJoCo) and a scenario of the same name: 5 s of the arm's exciting
-trajectory, physics and control at 1 ms, the §5.3 gains with ω0 = 2π·2 rad/s and β = 1 for
-every controller, estimates starting at the file's values. ``--set`` changes any of it
-(``file_<stem>.payload=2`` or its short form ``payload=2``, ``control_period=0.008``, ...).
+The file (MJCF or URDF with hinge/slide joints) becomes a robot
+(:func:`bench.robots.arm.from_file.arm_robot`: torque actuators added, the controller's model
+with its base parameters from the same file, checked against MuJoCo) and a scenario of the same
+name: 5 s of the arm's exciting trajectory, physics and control at 1 ms, the §5.3 gains with
+ω0 = 2π·2 rad/s and β = 1 for every controller, estimates starting at the file's values.
+``--set`` changes any of it (``file_<stem>.payload=2`` or its short form ``payload=2``,
+``control_period=0.008``, ...).
 In a ``--config`` file the path is the top-level key ``robot_file``. Every command that runs a
 scenario takes the file in its place (``run``, ``config``, ``tune``, ``video``, ``mc``,
 ``suite``: :func:`apply_robot_file`). A URDF runs as its makers ship it (:mod:`bench.robots.arm.urdf`:
@@ -57,8 +58,8 @@ def scenario_for_file(path: str | Path, package_path: Iterable[str] = (),
     """
     from bench.experiments.scenarios import SCENARIOS, scenario
     from bench.robots import ROBOTS
+    from bench.robots.arm.from_file import arm_robot
     from bench.robots.arm.packages import add_package_path
-    from bench.robots.arm.robot import arm_robot
 
     p = input_file(path, "--robot-file").resolve()
     if p.suffix.lower() not in (".xml", ".urdf", ".mjcf"):

@@ -7,7 +7,7 @@ install, not "unknown").
 
 **The files, unedited.** ``ur_description/urdf/ur5_robot.urdf`` (Universal Robots' ROS-Industrial
 description) and ``xarm_description/urdf/xarm7.urdf`` (UFACTORY's) are loaded with
-:func:`~bench.robots.arm.robot.arm_robot` exactly as the package installs them
+:func:`~bench.robots.arm.from_file.arm_robot` exactly as the package installs them
 (:mod:`bench.robots.arm.urdf` prepares the copy MuJoCo compiles: ``package://`` meshes resolved,
 ``<transmission>`` and ros2_control blocks ignored; the controller's model is built from MuJoCo's
 compiled model, :mod:`bench.robots.arm.pinocchio_model`). What the files state is the plant:
@@ -111,7 +111,8 @@ if not available():
     for _name in ARMS:
         NEEDS_EXTRA[_name] = "arms"  # `ur5-*` asked for: the extra to install, not "unknown"
 else:
-    from bench.robots.arm.robot import ArmRobot, arm_robot
+    from bench.robots.arm.from_file import arm_robot
+    from bench.robots.arm.robot import ArmRobot
     from bench.robots.base import Declaration
     from bench.robots.puma560 import OMEGA as _OMEGA
 

@@ -73,7 +73,7 @@ class TorqueLimitSpec(Spec):
 
 def torque_limit_param(default: str = "file") -> Any:
     """The ``torque_limits`` field of :class:`~bench.robots.arm.params.ArmParams` (``default``
-    ``"none"``: a robot made without limits, :func:`~bench.robots.arm.robot.arm_robot`)."""
+    ``"none"``: a robot made without limits, :func:`~bench.robots.arm.from_file.arm_robot`)."""
     spec = TorqueLimitSpec("str", default, unit="N m | N",
                            doc='drive torque limits: "file" (what the model file states), '
                                '"none", or ± a value per joint; applied by the plant and '

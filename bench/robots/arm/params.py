@@ -2,7 +2,7 @@
 
 A robot declared by subclassing :class:`~bench.robots.arm.robot.ArmRobot` has an
 :class:`ArmParams` subclass whose ``owner`` is its registered name (see
-:mod:`bench.robots.puma560`); :func:`~bench.robots.arm.robot.arm_robot` makes one.
+:mod:`bench.robots.puma560`); :func:`~bench.robots.arm.from_file.arm_robot` makes one.
 """
 
 from __future__ import annotations

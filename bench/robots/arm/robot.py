@@ -2,11 +2,12 @@
 
 A robot is declared by subclassing (``model_file`` and a
 :class:`~bench.robots.arm.params.ArmParams` subclass whose ``owner`` is the registered name,
-see :mod:`bench.robots.puma560`) or, for a file alone, with :func:`arm_robot`. Constructing
-one reads and checks the file (:mod:`bench.robots.arm.check`); its plant is MuJoCo's
-(:mod:`bench.robots.arm.plant`), its controller model Pinocchio's base-parameter model of the
-nominal file, with the rotor-inertia (armature) columns unless ``model_armature`` is false and
-viscous + Coulomb columns when ``estimate_friction``.
+see :mod:`bench.robots.puma560`) or, for a file alone, with
+:func:`~bench.robots.arm.from_file.arm_robot`. Constructing one reads and checks the file
+(:mod:`bench.robots.arm.check`); its plant is MuJoCo's (:mod:`bench.robots.arm.plant`), its
+controller model Pinocchio's base-parameter model of the nominal file, with the rotor-inertia
+(armature) columns unless ``model_armature`` is false and viscous + Coulomb columns when
+``estimate_friction``.
 
 **The desired trajectory** ``excitation`` is :mod:`bench.robots.arm.excitation`'s;
 **the gains** come from the run-level §5.3 design (``omega0`` and ``beta``,
@@ -18,7 +19,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, cast
 
@@ -29,12 +29,12 @@ from bench.robots.arm.check import ArmInfo, arm_model, inspect_arm
 from bench.robots.arm.configured import configured
 from bench.robots.arm.excitation import SumOfSines, excitation
 from bench.robots.arm.gamma import default_gamma_inv
-from bench.robots.arm.limits import file_limits, limited, resolve, torque_limit_param
+from bench.robots.arm.limits import file_limits, limited, resolve
 from bench.robots.arm.params import ArmParams
 from bench.robots.arm.plant import ArmEdit, ArmPlant
 from bench.robots.arm.pose import start_pose
 from bench.robots.arm.urdf import PreparedURDF, prepare_urdf
-from bench.robots.base import Robot, register_robot
+from bench.robots.base import Robot
 from bench.robots.perturbation import PlantLayout, bodies, chain, elements
 from bench.robots.perturbed_theta import inertial_delta
 from bench.robots.trajectories import Array, Trajectory
@@ -371,40 +371,3 @@ def _per_joint(v: Any, n: int, label: str) -> Array:
         raise ConfigError(f"{label}: expected a number or {n} values (one per joint), got "
                           f"{a.size}")
     return a.copy()
-
-
-def arm_robot(name: str, model_file: str | Path, *, scene_file: str | Path | None = None,
-              params: type[ArmParams] | None = None, doc: str = "",
-              **attrs: Any) -> type[ArmRobot]:
-    """Register a robot made from a model file alone and return its class.
-
-    Args:
-        name: registry name (also the owner of its keys, ``<name>.payload`` ...).
-        model_file, scene_file: see :class:`ArmRobot`.
-        params: its :class:`~bench.robots.arm.params.ArmParams` subclass (default: one with
-            ``owner = name``).
-        doc: the class docstring.
-        attrs: other class attributes of :class:`ArmRobot` (``q_start``, ``qd_limit``, ...);
-            ``torque_limits=False`` makes ``"none"`` the default of ``<name>.torque_limits``
-            (the file's limits are not honoured unless the key asks for them).
-
-    Raises:
-        ArmModelError: the file fails the consistency check.
-    """
-    # torque_limits=False: the robot's default is "none" (its key can still set "file")
-    no_limits = attrs.pop("torque_limits", True) is False
-    if params is None:
-        pns: dict[str, Any] = {"owner": name, "__module__": __name__}
-        if no_limits:
-            pns["__annotations__"] = {"torque_limits": Any}
-            pns["torque_limits"] = torque_limit_param("none")
-        params = dataclass(frozen=True)(type(f"{name}_params", (ArmParams,), pns))
-    ns: dict[str, Any] = {"model_file": Path(model_file), "Params": params,
-                          "__doc__": doc or f"The arm of {Path(model_file).name}.",
-                          "__module__": __name__, **attrs}
-    if scene_file is not None:
-        ns["scene_file"] = Path(scene_file)
-    cls = cast(type[ArmRobot], type(f"Arm_{name}", (ArmRobot,), ns))
-    cls.inspect()  # refuse a bad file before it is registered
-    register_robot(name)(cls)
-    return cls

@@ -15,7 +15,9 @@ controller model read (MuJoCo compiles it; :mod:`bench.robots.arm.pinocchio_mode
   the base to the named end-effector link, else the chain from the base while it does not
   branch (a hand's fingers end it; a mimic joint and the joint it follows are never chosen);
   every other movable joint becomes ``fixed`` at its lock value (``q0`` by name, else the
-  default start value, :func:`default_position`);
+  default start value, :func:`default_position`; :func:`~bench.robots.arm.urdf_tree.lock_joint`);
+- a link whose inertia MuJoCo refuses (singular) gets its fixed children's inertials merged in
+  (:func:`~bench.robots.arm.urdf_tree.merge_singular`, said in one line);
 - mimic joints and closed chains (a link that is the child of two joints) that would be
   controlled are refused with one :class:`~bench.robots.arm.check.ArmModelError` naming them;
 - MuJoCo's compiler settings: paths kept (``strippath="false"``), fixed links kept as bodies of
@@ -36,13 +38,11 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-
-import numpy as np
 
 from bench.robots.arm.check import ArmModelError
 from bench.robots.arm.packages import resolve_uri
 from bench.robots.arm.pose import default_position
+from bench.robots.arm.urdf_tree import link_of, lock_joint, merge_singular
 
 #: revision of the preparation rule (part of the cache key)
 BUILD_REV = "1"
@@ -125,12 +125,6 @@ def _check_limit(fname: str, j: ET.Element, chosen: bool) -> bool:
     return chosen and vals.get("velocity") == 0.0
 
 
-def _link(j: ET.Element, tag: str) -> str:
-    """The ``link`` of a joint's ``<parent>`` or ``<child>``."""
-    el = j.find(tag)
-    return "" if el is None else el.get("link", "")
-
-
 def choose_joints(joints: Sequence[ET.Element], fname: str, named: Sequence[str] | None,
                   ee_link: str | None) -> list[str]:
     """The controlled joints (see the module docstring), file order.
@@ -142,7 +136,7 @@ def choose_joints(joints: Sequence[ET.Element], fname: str, named: Sequence[str]
     movable = {j.get("name", ""): j for j in joints if j.get("type") in MOVABLE}
     parent_of: dict[str, ET.Element] = {}
     for j in joints:
-        child = _link(j, "child")
+        child = link_of(j, "child")
         if child in parent_of:
             raise _fail(fname, f"link '{child}' is the child of joints "
                         f"'{parent_of[child].get('name')}' and '{j.get('name')}': a closed chain "
@@ -168,7 +162,7 @@ def choose_joints(joints: Sequence[ET.Element], fname: str, named: Sequence[str]
     free = {n for n in movable if n not in follows and n not in led}
     children: dict[str, list[ET.Element]] = {}
     for j in joints:
-        children.setdefault(_link(j, "parent"), []).append(j)
+        children.setdefault(link_of(j, "parent"), []).append(j)
     links = set(children) | set(parent_of)
     roots = sorted(lk for lk in links if lk not in parent_of)
     if ee_link is not None:
@@ -178,17 +172,17 @@ def choose_joints(joints: Sequence[ET.Element], fname: str, named: Sequence[str]
         while link in parent_of:
             j = parent_of[link]
             path.append(j.get("name", ""))
-            link = _link(j, "parent")
+            link = link_of(j, "parent")
         return [n for n in movable if n in set(path) & free]
 
     def depth(link: str) -> int:
-        return max((depth(_link(j, "child"))
+        return max((depth(link_of(j, "child"))
                     + (j.get("name") in free) for j in children.get(link, [])), default=0)
 
     chosen: list[str] = []
     link = max(roots, key=depth) if roots else ""
     while True:
-        subs = [(depth(_link(j, "child"))
+        subs = [(depth(link_of(j, "child"))
                  + (j.get("name") in free), j) for j in children.get(link, [])]
         subs = [s for s in subs if s[0] > 0]
         if not subs or (len(subs) > 1 and sorted(s[0] for s in subs)[-2] == max(subs)[0]):
@@ -196,112 +190,7 @@ def choose_joints(joints: Sequence[ET.Element], fname: str, named: Sequence[str]
         _, j = max(subs, key=lambda s: s[0])
         if j.get("name") in free:
             chosen.append(j.get("name", ""))
-        link = _link(j, "child")
-
-
-def _rpy_matrix(rpy: Sequence[float]) -> Any:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y),
-                              math.sin(y))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def _matrix_rpy(R: Any) -> tuple[float, float, float]:
-    p = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
-    return math.atan2(R[2, 1], R[2, 2]), p, math.atan2(R[1, 0], R[0, 0])
-
-
-def _lock(j: ET.Element, value: float) -> None:
-    """Make a movable joint ``fixed`` at ``value`` (its origin composed with the motion)."""
-    o = j.find("origin")
-    if o is None:
-        o = ET.SubElement(j, "origin")
-    xyz = np.array([float(x) for x in o.get("xyz", "0 0 0").split()])
-    R = _rpy_matrix([float(x) for x in o.get("rpy", "0 0 0").split()])
-    ax = j.find("axis")
-    u = np.array([float(x) for x in (ax.get("xyz", "1 0 0") if ax is not None else "1 0 0")
-                  .split()])
-    u = u / np.linalg.norm(u)
-    if value != 0.0:
-        if j.get("type") == "prismatic":
-            xyz = xyz + R @ (value * u)
-        else:
-            K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-            R = R @ (np.eye(3) + math.sin(value) * K + (1 - math.cos(value)) * K @ K)
-        o.set("xyz", " ".join(repr(float(x)) for x in xyz))
-        o.set("rpy", " ".join(repr(x) for x in _matrix_rpy(R)))
-    j.set("type", "fixed")
-    for tag in ("axis", "limit", "mimic", "dynamics", "safety_controller", "calibration"):
-        for el in j.findall(tag):
-            j.remove(el)
-
-
-def _inertial(link: ET.Element) -> tuple[float, Any, Any] | None:
-    """``(mass, com, inertia about the com)`` of a link in its frame (None: no inertial)."""
-    el = link.find("inertial")
-    if el is None or el.find("mass") is None:
-        return None
-    o = el.find("origin")
-    R = _rpy_matrix([float(x) for x in (o.get("rpy", "0 0 0") if o is not None
-                                        else "0 0 0").split()])
-    c = np.array([float(x) for x in (o.get("xyz", "0 0 0") if o is not None
-                                     else "0 0 0").split()])
-    i = el.find("inertia")
-    v = {k: float(i.get(k, "0")) if i is not None else 0.0
-         for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
-    Ic = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]],
-                   [v["ixz"], v["iyz"], v["izz"]]])
-    return float(el.find("mass").get("value", "0")), c, R @ Ic @ R.T  # type: ignore[union-attr]
-
-
-def _merge_singular(robot: ET.Element, joints: Sequence[ET.Element]) -> list[str]:
-    """Merge the inertials of fixed child links into a link whose inertia MuJoCo refuses (not
-    zero, an eigenvalue ≤ 0, e.g. a thin rod's): the welded bodies' sum is the same dynamics.
-    The notes."""
-    links = {lk.get("name", ""): lk for lk in robot.findall("link")}
-    notes = []
-    for name, link in links.items():
-        own = _inertial(link)
-        if own is None or own[0] <= 0.0 or not np.any(own[2]):  # MuJoCo takes a point mass
-            continue
-        if np.linalg.eigvalsh(own[2]).min() > 0.0:
-            continue
-        parts, merged = [own], []
-        for j in joints:
-            child = links.get(_link(j, "child"))
-            if j.get("type") != "fixed" or _link(j, "parent") != name or child is None:
-                continue
-            ci = _inertial(child)
-            if ci is None or ci[0] <= 0.0:
-                continue
-            o = j.find("origin")
-            R = _rpy_matrix([float(x) for x in (o.get("rpy", "0 0 0") if o is not None
-                                                else "0 0 0").split()])
-            t = np.array([float(x) for x in (o.get("xyz", "0 0 0") if o is not None
-                                             else "0 0 0").split()])
-            parts.append((ci[0], t + R @ ci[1], R @ ci[2] @ R.T))
-            child.remove(child.find("inertial"))  # type: ignore[arg-type]
-            merged.append(child.get("name", ""))
-        if not merged:
-            continue
-        m = sum(p[0] for p in parts)
-        c = sum(p[0] * p[1] for p in parts) / m
-        Ic = sum(p[2] + p[0] * (np.dot(p[1] - c, p[1] - c) * np.eye(3)
-                                - np.outer(p[1] - c, p[1] - c)) for p in parts)
-        el = link.find("inertial")
-        for sub in list(el):  # type: ignore[arg-type]
-            el.remove(sub)  # type: ignore[union-attr]
-        ET.SubElement(el, "origin", xyz=" ".join(repr(float(x)) for x in c),  # type: ignore[arg-type]
-                      rpy="0 0 0")
-        ET.SubElement(el, "mass", value=repr(float(m)))  # type: ignore[arg-type]
-        ET.SubElement(el, "inertia", **{k: repr(float(Ic[a, b])) for k, (a, b) in (  # type: ignore[arg-type]
-            ("ixx", (0, 0)), ("iyy", (1, 1)), ("izz", (2, 2)), ("ixy", (0, 1)), ("ixz", (0, 2)),
-            ("iyz", (1, 2)))})
-        notes.append(f"link '{name}' has a singular inertia: the fixed link(s) "
-                     f"{', '.join(merged)} merged into it (the same welded dynamics)")
-    return notes
+        link = link_of(j, "child")
 
 
 def _meshes(robot: ET.Element, src: Path) -> list[str]:
@@ -380,8 +269,8 @@ def prepare_urdf(src: Path, joints: Sequence[str] | None = None,
             continue
         v = float(values.get(name, default_position(*_limits(j))))
         locked.append((name, v))
-        _lock(j, v)
-    notes = [f"{fname}: {n}" for n in _merge_singular(robot, js)] + _meshes(robot, src)
+        lock_joint(j, v)
+    notes = [f"{fname}: {n}" for n in merge_singular(robot, js)] + _meshes(robot, src)
     if unbounded:
         notes.append(f"{fname}: joint(s) {', '.join(unbounded)} state <limit velocity=0>: "
                      "read as no velocity limit (the trajectory is not bounded by one)")
