@@ -21,9 +21,11 @@ wherever it stands (module level or inside a function). The layers, lowest first
 A module may import only from its own layer or a lower one; the graph has no cycle;
 ``benchcore`` (plain numpy), ``dynamics`` (+ Pinocchio) and ``controllers`` import neither
 ``bench`` nor MuJoCo nor matplotlib, and ``benchcore`` not Pinocchio either; nothing but
-``bench.__main__`` (and ``bench.cli`` itself) imports ``bench.cli``. The checks are tested on
-synthetic graphs too (a planted upward import, a planted cycle), so that they cannot pass
-vacuously.
+``bench.__main__`` (and ``bench.cli`` itself) imports ``bench.cli``. No module of the
+packages is longer than :data:`MAX_LINES` (one concept per module, docs/architecture.md) unless
+it is a data table of :data:`DATA_TABLES`. The checks are tested on synthetic graphs and trees
+too (a planted upward import, a planted cycle, a planted long module), so that they cannot
+pass vacuously.
 """
 
 from __future__ import annotations
@@ -69,6 +71,14 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "dynamics": (*CONTROLLERS_FORBIDDEN, "controllers"),
     "controllers": CONTROLLERS_FORBIDDEN,
 }
+
+#: the most lines a module of the packages may have: one concept per module (~100-350 lines)
+MAX_LINES = 400
+#: modules allowed past :data:`MAX_LINES` because they are data tables (values and their
+#: sources, no logic to split), dotted name -> what the table holds. None today: every module
+#: is within the limit (the data modules, e.g. bench.robots.panda_real_data, are shorter). An
+#: entry must name a module that exists and is over the limit (:func:`test_data_tables_are_real`)
+DATA_TABLES: dict[str, str] = {}
 
 Graph = dict[str, set[str]]
 
@@ -223,6 +233,18 @@ def forbidden_in_controllers(raw: dict[str, list[tuple[str, int]]]) -> list[str]
                   if t.split(".")[0] in FORBIDDEN[m.split(".")[0]])
 
 
+def line_counts(root: Path = ROOT) -> dict[str, int]:
+    """Lines of every module of the packages (as ``wc -l`` counts them), by dotted name."""
+    return {m: len(p.read_text("utf-8").splitlines()) for m, p in module_files(root).items()}
+
+
+def long_modules(counts: dict[str, int], limit: int = MAX_LINES,
+                 allowed: Iterable[str] = ()) -> list[str]:
+    """``"module: N lines"`` for each module over ``limit`` lines that is not ``allowed``."""
+    ok = set(allowed)
+    return sorted(f"{m}: {n} lines" for m, n in counts.items() if n > limit and m not in ok)
+
+
 # =================================================================================================
 # the real package
 # =================================================================================================
@@ -274,6 +296,22 @@ def test_only_main_imports_the_cli(real):
 
 def test_controllers_import_no_bench_mujoco_or_matplotlib(real):
     assert forbidden_in_controllers(real[1]) == []
+
+
+def test_no_module_over_the_line_limit():
+    """Every module of benchcore/, dynamics/, controllers/ and bench/ has at most MAX_LINES
+    lines, data tables of DATA_TABLES aside: split a longer one by job."""
+    bad = long_modules(line_counts(), MAX_LINES, DATA_TABLES)
+    assert not bad, (f"modules over {MAX_LINES} lines (split them by job, one concept each):\n"
+                     + "\n".join("  " + b for b in bad))
+
+
+def test_data_tables_are_real():
+    """The allow-list cannot rot: each entry is a module of the packages that needs it."""
+    counts = line_counts()
+    for m in DATA_TABLES:
+        assert m in counts, f"DATA_TABLES names {m}, which is not a module"
+        assert counts[m] > MAX_LINES, f"{m} has {counts[m]} lines: drop it from DATA_TABLES"
 
 
 # =================================================================================================
@@ -350,3 +388,19 @@ def test_parse_finds_imports_inside_functions(tmp_path):
     assert graph["bench.studies.tuning"] == {"bench.studies.tar"}
     assert upward(graph) == [("bench.studies.tar", "bench.pipeline.pool")]
     assert forbidden_in_controllers(raw) == ["controllers.kelly:4 imports mujoco.viewer"]
+
+
+def test_planted_long_module_fails(tmp_path):
+    """The real line count on a synthetic tree: a module one line over the limit is reported,
+    one at the limit is not, nor an allowed data table."""
+    for rel, n in {"bench/__init__.py": 0, "bench/long.py": MAX_LINES + 1,
+                   "bench/edge.py": MAX_LINES, "dynamics/__init__.py": 0,
+                   "dynamics/table.py": 2 * MAX_LINES}.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("x = 0\n" * n)
+    counts = line_counts(tmp_path)
+    assert counts["bench.long"] == MAX_LINES + 1 and counts["bench.edge"] == MAX_LINES
+    assert long_modules(counts) == [f"bench.long: {MAX_LINES + 1} lines",
+                                    f"dynamics.table: {2 * MAX_LINES} lines"]
+    assert long_modules(counts, allowed=["dynamics.table"]) == [
+        f"bench.long: {MAX_LINES + 1} lines"]

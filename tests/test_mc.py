@@ -13,7 +13,8 @@ from bench.errors import ConfigError
 from bench.experiments.scenarios import get_scenario
 from bench.mc import perturb, stats
 from bench.mc.schedulers import Serial
-from bench.mc.study import run_one, run_study, write_table
+from bench.mc.study import run_study, write_table
+from bench.mc.tasks import run_one
 
 SC = "rt-equivalent-8ms"
 CTRL = ["kelly", "computed_torque"]

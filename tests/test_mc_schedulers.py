@@ -24,7 +24,8 @@ import pytest
 
 from bench.cli.main import main
 from bench.mc.schedulers import Dask, Processes, Serial, get_scheduler
-from bench.mc.study import run_study, run_task
+from bench.mc.study import run_study
+from bench.mc.tasks import run_task
 
 ROOT = Path(__file__).resolve().parents[1]
 DASK = Path(sys.executable).with_name("dask")

@@ -125,7 +125,7 @@ def test_monte_carlo_study(tmp_path):
 def test_robustness_files(folder, tmp_path):
     """The robustness study's runs (flattened by the suite's own rule) read in long form with
     the units of the same run in metrics.json."""
-    from bench.mc.study import flatten_metrics
+    from bench.mc.tasks import flatten_metrics
 
     rows = json.loads((folder / "metrics.json").read_text())
     sub = tmp_path / "robustness"

@@ -21,7 +21,8 @@ import pytest
 
 from bench.experiments.episode import episode_setup, run_episode
 from bench.experiments.scenarios import get_scenario
-from bench.mc.study import episode_specs, run_one, run_task
+from bench.mc.study import episode_specs
+from bench.mc.tasks import run_one, run_task
 from bench.sim.batch import simulate_batch, simulate_many, why_not
 from bench.sim.batch_perf import measure_batch
 from benchcore.stacked import NotStackable, PerEpisode, dot, mv, solve, stack, stack_laws, take, tr

@@ -1,6 +1,6 @@
 """Where a study's tasks run: a scheduler maps a pure function over tasks, unordered.
 
-A task is a list of episode specs (:func:`bench.mc.study.make_tasks`); the function returns
+A task is a list of episode specs (:func:`bench.mc.tasks.make_tasks`); the function returns
 the task's rows. Every scheduler returns results to the client, which writes them (no shared
 filesystem assumed), and a result depends only on its task: the rows are the same whatever
 the scheduler, the number of workers or the order of completion.

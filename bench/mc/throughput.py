@@ -141,7 +141,8 @@ def measure_throughput(scenario: str = "rt-motor",
         ConfigError: a bad scenario, controller, perturbation or size.
     """
     from bench.mc.schedulers import get_scheduler
-    from bench.mc.study import episode_specs, run_one, run_study
+    from bench.mc.study import episode_specs, run_study
+    from bench.mc.tasks import run_one
 
     if int(jobs) < 2:
         raise OutOfRangeError("jobs", jobs, ">= 2")

@@ -31,7 +31,7 @@ from bench.errors import ConfigError
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import SCENARIOS, SWEEPS, get_scenario
 from bench.mc import perturb
-from bench.mc.study import flatten_metrics
+from bench.mc.tasks import flatten_metrics
 
 
 def point_overrides(rid: RunId) -> dict[str, Any]:

@@ -4,7 +4,7 @@ the lines ``make bench`` prints.
 **Files** (``out_dir``, every file atomic; :func:`run_robustness`):
 
 - ``runs.parquet``: one row per (group, episode, run): the applied draw, the flattened
-  metrics (:func:`bench.mc.study.flatten_metrics`) and the whole metrics row as strict JSON;
+  metrics (:func:`bench.mc.tasks.flatten_metrics`) and the whole metrics row as strict JSON;
 - ``checks.parquet``: tidy (claim, check, episode, value, holds, measured);
 - ``summary.json``: the plan, per claim and check the robustness, per case (a run without
   its controller) the statistics of :func:`bench.mc.stats.summarize`, and the versions
