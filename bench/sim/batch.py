@@ -11,7 +11,8 @@ sample, all at once, in the order of :mod:`bench.sim.loop`:
    model calls Pinocchio per episode;
 4. **advance** the stacked controller state by forward Euler;
 5. **hold**: one delay line of stacked inputs;
-6. **step** the physics of every episode;
+6. **step** the physics of every episode: one ``mujoco.batch.Batch`` call on MuJoCo's thread
+   pool where it applies (:mod:`bench.sim.pooled`), else one ``mj_step`` call per episode;
 7. **check** every episode as the single loop does (:mod:`bench.sim.divergence`); MuJoCo's
    warnings are assigned to the episode whose call raised them.
 
@@ -40,7 +41,7 @@ import numpy as np
 from bench.errors import ConfigError
 from bench.sim.divergence import WarningTrap, check_memory
 from bench.sim.episode import Episode
-from bench.sim.lanes import ManyLanes
+from bench.sim.pooled import THREADS, pooled_lanes
 from bench.sim.law import LAW_FAILURES, SampledLaw, View
 from bench.sim.loop import drive, simulate
 from bench.sim.sensing import Sensing
@@ -92,18 +93,26 @@ def why_not(setups: Sequence[Setup]) -> str | None:
     return None
 
 
-def simulate_many(setups: Sequence[Setup]) -> list[Episode]:
-    """The episodes of ``setups`` (in order): as one batch when :func:`why_not` allows it,
-    else one by one through :func:`~bench.sim.loop.simulate`; the records are the same."""
+def simulate_many(setups: Sequence[Setup], threads: int | None = THREADS) -> list[Episode]:
+    """The episodes of ``setups`` (in order): as one batch when :func:`why_not` allows it
+    (on ``threads`` threads, :func:`simulate_batch`), else one by one through
+    :func:`~bench.sim.loop.simulate`; the records are the same."""
     if len(setups) > 1 and why_not(setups) is None:
-        return simulate_batch(setups)
+        return simulate_batch(setups, threads)
     return [simulate(s) for s in setups]
 
 
-def simulate_batch(setups: Sequence[Setup]) -> list[Episode]:
+def simulate_batch(setups: Sequence[Setup], threads: int | None = THREADS) -> list[Episode]:
     """Run the episodes of ``setups`` together (a diverged episode ends early; none raises).
 
+    Args:
+        setups: the episodes.
+        threads: the threads of MuJoCo's pool that steps the physics where it applies
+            (:func:`bench.sim.pooled.pooled_lanes`); ``None``: one ``mj_step`` call per
+            episode from Python. The records are the same either way.
+
     Raises:
+        OutOfRangeError: ``threads`` < 1.
         NotStackable: the setups cannot run as one batch (:func:`why_not`).
         ConfigError: what the single loop refuses before its first sample (the first
             setup's, in order).
@@ -113,7 +122,7 @@ def simulate_batch(setups: Sequence[Setup]) -> list[Episode]:
         raise NotStackable(why)
     wall0 = time.perf_counter()
     with WarningTrap() as warned, np.errstate(all="ignore"):
-        run = Stepper.of(ManyLanes(setups, warned), warned)
+        run = Stepper.of(pooled_lanes(setups, warned, threads), warned)
         run.reset()
         law = SampledLaw(stack_laws([s.controller for s in setups]), setups[0].control_period)
         law.start(run.x0)

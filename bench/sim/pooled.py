@@ -1,0 +1,180 @@
+"""A batch's physics on MuJoCo's thread pool: :class:`PooledLanes`, one ``mujoco.batch.Batch``.
+
+:class:`~bench.sim.lanes.ManyLanes` steps B ``MjData`` one after the other from Python (one
+``mj_step`` call, one record copy and one input write per episode and sample).
+:class:`PooledLanes` holds the B simulations in one ``mujoco.batch.Batch`` (MuJoCo ≥ 4.0) and
+does each of these once per sample for the whole batch: the input is written into the
+batch's ``(B, nu)`` ``ctrl`` rows, one ``Batch.step`` advances every running episode on
+``threads`` threads (the GIL released), and the positions and velocities are recorded from
+its ``(B, nq)`` and ``(B, nv)`` rows into the stacked records.
+
+**Bit for bit as alone.** Each episode starts exactly as :func:`~bench.sim.lanes.start_episode`
+starts it alone (in its own ``MjData``: reset, initial state, disturbance, ``mj_forward``); its
+integration state (``mjSTATE_INTEGRATION``: everything ``mj_step`` reads of ``MjData``,
+controls and applied forces included) is then copied into its row of the batch. MuJoCo steps a
+row as ``mj_step`` steps an ``MjData`` holding that state, at any thread count, so every
+record equals the single loop's; tests/test_sim_pooled.py checks it with 1 and 2 threads.
+Episodes on different models of one layout (a perturbation's masses, payloads, friction: one
+model each, :mod:`bench.robots.perturbation`) run on their own models through
+``Batch.set_models``; the batch never copies a model, so it always steps the episodes' own.
+
+**Warnings.** MuJoCo prints a warning kind only the first time an ``MjData`` raises it, and
+the batch's threads may print several episodes' messages in any order. So after a step that
+warned, the messages of that call are dropped and each episode whose warning counters rose
+(in lane order) replays its step alone in its own ``MjData``, from its state before the step
+(kept each sample: one copy of the ``(B, nstate)`` rows): its messages, its counters
+(:func:`~bench.sim.divergence.warning_reason`) and its state are the single loop's. An engine
+error (``mujoco.batch.SimulationError``: those episodes kept their state) is replayed the same
+way, so that it raises the ``mujoco.FatalError`` the single loop raises.
+
+Where it applies (:func:`why_not_pooled`): every plant direct (``q = qpos[i]``, ``ctrl = u``,
+MuJoCo's q̈ not read), stepped by plain ``mj_step`` (no force law of its own, no model update
+between periods, no applied-input read), its encoders measuring ``q``; otherwise the batch
+keeps :class:`~bench.sim.lanes.ManyLanes`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from bench.errors import OutOfRangeError
+from bench.sim.lanes import ManyLanes, _reads_q
+from bench.sim.plant import Plant
+from bench.sim.setup import Setup
+from controllers.base import Array
+
+#: the batch's threads by default. Measured with ``make perf`` on the 2-core machine while
+#: other jobs loaded it (load average ≈ 5): one 1-ms ``Batch.step`` of 32 RT-robot episodes
+#: cost 3.2–4.8 µs per episode-step on 1 thread against 7.2–11.8 µs on 2 (a second thread
+#: waits for a busy core), so 1; ``--threads 2`` (``simulate_batch(threads=2)``) on an idle
+#: machine
+THREADS = 1
+
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def why_not_pooled(lanes: ManyLanes) -> str | None:
+    """Why the batch ``lanes`` cannot step on a ``mujoco.batch.Batch``, or ``None``."""
+    if lanes.direct is None:
+        return "a plant reads more than its qpos and qvel (or MuJoCo's q̈ is read)"
+    for s in lanes.setups:
+        p = s.plant
+        if type(p).physics is not Plant.physics or p.has_update or p.reads_applied:
+            return f"{p.robot}: a physics step of its own"
+        if p.model.nu != p.n:
+            return f"{p.robot}: ctrl is not the controller's input"
+        if s.sensing is not None and not _reads_q(p):
+            return f"{p.robot}: the encoders measure other positions than q"
+    return None
+
+
+def pooled_lanes(setups: Sequence[Setup], warned: list[str], threads: int | None) -> ManyLanes:
+    """The lanes of a batch: :class:`PooledLanes` on ``threads`` threads where they apply
+    (:func:`why_not_pooled`, and the models share one layout), else
+    :class:`~bench.sim.lanes.ManyLanes`; ``threads=None``: ``ManyLanes`` always.
+
+    Raises:
+        OutOfRangeError: ``threads`` < 1.
+    """
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):
+        raise OutOfRangeError("threads", threads, "an integer >= 1 (or None: no thread pool)")
+    lanes = ManyLanes(setups, warned)
+    if threads is None or why_not_pooled(lanes) is not None:
+        return lanes
+    models = [s.plant.model for s in setups]
+    pool = mujoco.batch.Batch(models[0], len(models), nthread=threads)
+    try:  # refuses models whose MjData layout differs
+        pool.set_models(models[0] if all(m is models[0] for m in models) else models)
+    except (ValueError, TypeError):
+        return lanes
+    return PooledLanes(setups, warned, pool)
+
+
+class PooledLanes(ManyLanes):
+    """B episodes in lockstep whose physics is one ``mujoco.batch.Batch`` (module docstring).
+
+    Args:
+        setups: the episodes (stackable, and :func:`why_not_pooled` is ``None``).
+        warned: the list MuJoCo's warnings of the whole batch go to.
+        pool: the batch of ``len(setups)`` simulations, on the episodes' models.
+    """
+
+    def __init__(self, setups: Sequence[Setup], warned: list[str],
+                 pool: mujoco.batch.Batch) -> None:
+        super().__init__(setups, warned)
+        self.pool = pool
+        self.models = [s.plant.model for s in setups]
+        self.substeps = setups[0].substeps
+        self.ids: Array | None = None
+
+    def start(self) -> list[Array]:
+        x0 = super().start()  # every episode started as alone, in its own MjData
+        pool = self.pool
+        pool.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)  # warning counters at zero
+        state = self._state = pool.state
+        for b, (m, d) in enumerate(zip(self.models, self.datas, strict=True)):
+            mujoco.mj_getState(m, d, state[b], _STATE)
+        self._prev = np.empty_like(state)
+        self._counts = pool.warning[..., 1]  # (B, mjNWARNING): each kind's count
+        self._qpos, self._qvel = pool.bind("qpos"), pool.bind("qvel")
+        self._ctrl = pool.bind("ctrl")
+        return x0
+
+    def _bind(self) -> None:
+        super()._bind()
+        act = self.act
+        self.ids = None if len(act) == len(self.setups) else np.asarray(act, dtype=np.intp)
+
+    def read(self, k: int, acc: bool) -> tuple[Array, Array, Array | None]:
+        """Step 1 of sample ``k``: the running rows of the batch into the stacked records; the
+        stacked true ``(q, q̇)`` (views of the records, as :class:`ManyLanes`)."""
+        ids, rows = self.ids, self.rows
+        if ids is None:
+            self.QPOS[:, k], self.QVEL[:, k] = self._qpos, self._qvel  # type: ignore[index]
+        else:
+            self.QPOS[ids, k], self.QVEL[ids, k] = self._qpos[ids], self._qvel[ids]  # type: ignore[index]
+        qi, vi = self.direct  # type: ignore[misc]
+        return self.QPOS_ro[rows, k][:, qi], self.QVEL_ro[rows, k][:, vi], None  # type: ignore[index]
+
+    def hold(self, u: Array) -> None:
+        """Step 5: the running episodes' inputs into their ``ctrl`` rows (no MuJoCo call)."""
+        if self.ids is None:
+            self._ctrl[:] = u
+        else:
+            self._ctrl[self.ids] = u
+
+    def step(self) -> None:
+        """Step 6: one ``Batch.step`` of the running episodes; a warning or an engine error
+        is replayed per episode (module docstring)."""
+        warned, ids = self.warned, self.ids
+        n0 = len(warned)
+        np.copyto(self._prev, self._state)
+        try:
+            self.pool.step(ids, nstep=self.substeps)
+        except mujoco.batch.SimulationError as exc:
+            for b in map(int, exc.ids):  # they kept their state: raises as alone
+                self._replay(b)
+            raise
+        if len(warned) != n0:
+            del warned[n0:]
+            counts = self._counts[self.act]
+            for j in np.flatnonzero(counts.any(axis=1)):
+                self._replay(int(self.act[j]), j)
+
+    def _replay(self, b: int, j: int | None = None) -> None:
+        """Step episode ``b`` (running episode ``j``) alone in its own ``MjData`` from its
+        state before the step; its messages go to it, its state back to its row."""
+        m, d = self.models[b], self.datas[b]
+        mujoco.mj_setState(m, d, self._prev[b], _STATE)
+        for w in d.warning:
+            w.number, w.lastinfo = 0, 0
+        n0 = len(self.warned)
+        mujoco.mj_step(m, d, self.substeps)
+        mujoco.mj_getState(m, d, self._state[b], _STATE)
+        if j is not None and len(self.warned) != n0:
+            self._warned_by(j, n0)
