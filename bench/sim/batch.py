@@ -41,9 +41,9 @@ import numpy as np
 from bench.errors import ConfigError
 from bench.sim.divergence import WarningTrap, check_memory
 from bench.sim.episode import Episode
-from bench.sim.pooled import THREADS, pooled_lanes
 from bench.sim.law import LAW_FAILURES, SampledLaw, View
 from bench.sim.loop import drive, simulate
+from bench.sim.pooled import THREADS, pooled_lanes
 from bench.sim.sensing import Sensing
 from bench.sim.setup import Setup, bytes_per_sample
 from bench.sim.stepper import Stepper

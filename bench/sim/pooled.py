@@ -88,9 +88,9 @@ def pooled_lanes(setups: Sequence[Setup], warned: list[str], threads: int | None
         return lanes
     models = [s.plant.model for s in setups]
     pool = mujoco.batch.Batch(models[0], len(models), nthread=threads)
-    try:  # refuses models whose MjData layout differs
+    try:  # refuses models whose MjData layout differs (a payload's extra body)
         pool.set_models(models[0] if all(m is models[0] for m in models) else models)
-    except (ValueError, TypeError):
+    except (mujoco.FatalError, ValueError):
         return lanes
     return PooledLanes(setups, warned, pool)
 
