@@ -33,6 +33,11 @@ from dynamics.model import PinocchioModel
 
 #: target for the harness / floor ratio: the harness may cost at most twice the bare loop
 TARGET = 2.0
+#: the targets of the performance table (:func:`print_targets`): 8-ms harness / floor, 1-ms
+#: single episode / floor, batched 1-ms episodes (B = 32) / floor, Monte Carlo 2 workers vs 1,
+#: dask-local's extra time over processes [%] and at how many runs, linear scaling [%]
+TARGET_8MS, TARGET_1MS, BATCHED_TARGET = 1.3, 2.5, 1.3
+SPEEDUP_2, DASK_PCT, DASK_RUNS, LINEAR_PCT = 1.9, 10.0, 2560, 10.0
 
 
 def _count_pin_calls(cfg: RunSpec, controller: str) -> float:
@@ -155,23 +160,29 @@ def measure(scenario: str, controller: str, overrides: dict[str, Any], repeat: i
             "rtf": cfg["duration"] / th, "replayed": floor.replays_episode()}
 
 
+#: the harness episodes: (scenario, controller, overrides)
+CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
+    ("rt-equivalent", "kelly", {"control_period": 0.008}),
+    ("rt-motor", "slotine_li", {"control_period": 0.008}),
+    ("rt-equivalent", "kelly", {}),
+    ("rt-equivalent", "slotine_li", {}),
+    ("puma-nominal-8ms", "kelly", {}),
+    ("puma-nominal-8ms", "slotine_li", {}),
+    ("puma-nominal", "kelly", {}),
+)
+
+
 def perf_command(args: Any) -> int:
-    """Print harness vs floor for the headline episodes."""
+    """Print harness vs floor for the headline episodes, the batched loop, a study's
+    throughput and scaling, then the table of targets (:func:`print_targets`)."""
     if args.repeat < 1:
         raise OutOfRangeError("--repeat", args.repeat, ">= 1")
-    cases = [
-        ("rt-equivalent", "kelly", {"control_period": 0.008}),
-        ("rt-motor", "slotine_li", {"control_period": 0.008}),
-        ("rt-equivalent", "kelly", {}),
-        ("rt-equivalent", "slotine_li", {}),
-        ("puma-nominal-8ms", "kelly", {}),
-        ("puma-nominal-8ms", "slotine_li", {}),
-        ("puma-nominal", "kelly", {}),
-    ]
     print(f"{'episode':44s} {'Ts [ms]':>7s} {'pin/step':>8s} {'harness [ms]':>12s} "
           f"{'floor [ms]':>10s} {'ratio':>6s} {'real-time x':>11s}  target ratio <= {TARGET:g}")
-    for sc, c, ov in cases:
+    single: dict[tuple[str, str], float] = {}
+    for sc, c, ov in CASES:
         r = measure(sc, c, ov, args.repeat)
+        single[sc, c] = r["ratio"]
         note = "" if r["replayed"] else "  (floor did not replay the episode exactly)"
         print(f"{sc + ' / ' + c:44s} {1e3 * r['Ts']:7.0f} {r['pin_calls']:8.1f} "
               f"{1e3 * r['harness_s']:12.2f} {1e3 * r['floor_s']:10.2f} {r['ratio']:6.2f} "
@@ -186,18 +197,26 @@ def perf_command(args: Any) -> int:
         n = make_controller("slotine_li", cfg).model
         print(f"  {sc:24s} {n.n} joints, {n.p:2d} parameters: "
               f"{1e6 * regressor_cost(cfg, 'slotine_li'):6.1f} µs")
-    _batched(args.repeat)
-    _throughput()
+    batched = _batched(args.repeat)
+    mc = _throughput()
+    scale = _scaling()
+    print_targets(single, batched, mc, scale)
     return 0
 
 
-#: the 1-ms episodes of the batched measurement: (label, scenario, controller, overrides)
+#: the 1-ms episodes of the batched measurement: (label, scenario, controller, overrides);
+#: 1 s long (not the scenario's 3 s) to keep ``make perf`` short: a batch's fixed cost (setups,
+#: ``MjData``, the thread pool) then weighs three times more against the floor, a reading that
+#: only makes the ratio worse
 BATCH_CASES: tuple[tuple[str, str, str, dict[str, Any]], ...] = (
-    ("rt-equivalent / kelly", "rt-equivalent", "kelly", {}),
-    ("rt-equivalent / slotine_li", "rt-equivalent", "slotine_li", {}),
+    ("rt-equivalent / kelly", "rt-equivalent", "kelly", {"duration": 1.0}),
+    ("rt-equivalent / slotine_li", "rt-equivalent", "slotine_li", {"duration": 1.0}),
     ("rt-equivalent + Kalman / kelly", "rt-equivalent", "kelly",
-     {"observer": "kalman", "kalman.gain": "dare", "encoder.counts": 2000, "input_delay": 1}),
+     {"observer": "kalman", "kalman.gain": "dare", "encoder.counts": 2000, "input_delay": 1,
+      "duration": 1.0}),
 )
+#: the batch size and thread counts measured (``None``: the ``MjData`` loop of before)
+BATCH_SIZE, BATCH_THREADS = 32, (None, 1, 2)
 
 
 def _floor_of(cfg: RunSpec, controller: str, calls: int, episode: Episode) -> Any:
@@ -205,23 +224,30 @@ def _floor_of(cfg: RunSpec, controller: str, calls: int, episode: Episode) -> An
     return Floor(cfg, controller, episode, calls).run
 
 
-def _batched(repeat: int) -> None:
+def _batched(repeat: int) -> dict[str, float]:
     """A study's cost per episode at 1 ms when its episodes are stepped together
-    (:mod:`bench.sim.batch`), against the single-episode floor."""
+    (:mod:`bench.sim.batch`), against the single-episode floor: the ``MjData`` loop and
+    MuJoCo's thread pool on 1 and 2 threads (:mod:`bench.sim.pooled`). Returns the ratio
+    of each case at B = :data:`BATCH_SIZE` on the default threads, by label."""
     from bench.experiments.episode import episode_setup
     from bench.sim.batch_perf import format_row, measure_batch
+    from bench.sim.pooled import THREADS
 
-    print(f"\nBatched episodes at 1 ms (a Monte Carlo task steps B episodes together), "
-          f"per episode; target ratio <= {TARGET:g} in a study:")
+    print(f"\nBatched 1-s episodes at 1 ms (a Monte Carlo task steps B episodes together), "
+          f"per episode (loop: one mj_step per episode; nT: mujoco.batch on n threads, "
+          f"default {THREADS}); target ratio <= {BATCHED_TARGET:g}:")
+    out = {}
     for label, sc, c, ov in BATCH_CASES:
         cfg = get_scenario(sc).effective(ov, c)
         calls = round(_count_pin_calls(cfg, c))
         r = measure_batch(partial(episode_setup, cfg, c), partial(_floor_of, cfg, c, calls),
-                          repeat=max(3, repeat))
+                          sizes=(BATCH_SIZE,), repeat=max(3, repeat), threads=BATCH_THREADS)
         print("  " + format_row(label, r))
+        out[label] = r["threads_ratio"][BATCH_SIZE, THREADS]
+    return out
 
 
-def _throughput() -> None:
+def _throughput() -> Any:
     """A Monte Carlo study's throughput on 1 and 2 workers, and ``dask-local``'s overhead
     against ``processes``, measured side by side (:mod:`bench.mc.throughput`)."""
     from bench.mc.throughput import OVERHEAD_TARGET, SPEEDUP_TARGET, measure_throughput
@@ -235,3 +261,98 @@ def _throughput() -> None:
     print(f"  dask-local vs processes: {r.dask_overhead_pct:+.1f} %  (target <= "
           f"{OVERHEAD_TARGET:g} %: {'met' if r.dask_overhead_pct <= OVERHEAD_TARGET else 'missed'};"
           f" of it, cluster start + imports + close: {r.dask_fixed_s:.1f} s)")
+    return r
+
+
+#: the study sizes of the scaling line, and its episodes (rt-motor / kelly, 0.25 s at 1 ms,
+#: θ̂(0) drawn per episode as a study draws it), stepped in batches of :data:`BATCH_SIZE`
+SCALING_N = (64, 256, 1024)
+SCALING_CASE = ("rt-motor", "kelly", {"duration": 0.25})
+
+
+def measure_scaling(ns: tuple[int, ...] = SCALING_N, repeat: int = 2,
+                    case: tuple[str, str, dict[str, Any]] = SCALING_CASE) -> dict[int, float]:
+    """Cost per episode [s] of ``n`` episodes for each ``n`` of ``ns``: setups built and run
+    in batches of :data:`BATCH_SIZE` (:func:`~bench.sim.batch.simulate_many`), the sizes
+    interleaved, best of ``repeat`` rounds. Linear cost is a constant cost per episode."""
+    from bench.experiments.episode import episode_setup
+    from bench.sim.batch import simulate_many
+
+    if repeat < 1:
+        raise OutOfRangeError("repeat", repeat, ">= 1")
+    if not ns or any(n < 1 for n in ns):
+        raise OutOfRangeError("ns", list(ns), "study sizes >= 1")
+    sc, c, ov = case
+    fractions = np.linspace(0.5, 1.0, max(ns))
+    cfgs = [get_scenario(sc).effective({**ov, "theta0_fraction": float(f)}, c)
+            for f in fractions]
+    simulate_many([episode_setup(cfg, c) for cfg in cfgs[:BATCH_SIZE]])  # warm-up
+    best = {n: np.inf for n in ns}
+    for _ in range(repeat):
+        for n in ns:
+            t0 = time.perf_counter()
+            for i in range(0, n, BATCH_SIZE):
+                simulate_many([episode_setup(cfg, c) for cfg in cfgs[i:min(i + BATCH_SIZE, n)]])
+            best[n] = min(best[n], (time.perf_counter() - t0) / n)
+    return best
+
+
+def _scaling() -> dict[int, float]:
+    sc, c, ov = SCALING_CASE
+    per = measure_scaling()
+    n0 = min(per)
+    print(f"\nScaling ({sc} / {c}, {ov['duration']:g}-s episodes at 1 ms, batches of "
+          f"{BATCH_SIZE}), cost per episode; target within {LINEAR_PCT:g} % of N = {n0}'s:")
+    for n, t in per.items():
+        dev = 100.0 * (t / per[n0] - 1.0)
+        print(f"  N = {n:5d}: {1e3 * t:6.2f} ms per episode, {1.0 / t:6.1f} episodes/s, "
+              f"{dev:+5.1f} %  {'met' if dev <= LINEAR_PCT else 'missed'}")
+    return per
+
+
+def _verdict(met: bool | None) -> str:
+    return "not measured here" if met is None else ("met" if met else "missed")
+
+
+def print_targets(single: dict[tuple[str, str], float], batched: dict[str, float], mc: Any,
+                  scale: dict[int, float]) -> list[tuple[str, str, str, str]]:
+    """Print (and return) the performance table: each measure, its value in this run, its
+    target and met / missed. ``make bench`` and ``make test`` are timed by those targets
+    themselves, not here."""
+    def ratios(*keys: tuple[str, str]) -> tuple[str, float]:
+        v = [single[k] for k in keys]
+        return "; ".join(f"{x:.2f}" for x in v), max(v)
+
+    r8, m8 = ratios(("rt-equivalent", "kelly"), ("puma-nominal-8ms", "kelly"))
+    r1, m1 = ratios(("rt-equivalent", "kelly"), ("puma-nominal", "kelly"))
+    kb = ("rt-equivalent / kelly", "rt-equivalent + Kalman / kelly")
+    rb = "; ".join(f"{batched[k]:.2f}" for k in kb)
+    n0 = min(scale)
+    dev = max(100.0 * (t / scale[n0] - 1.0) for t in scale.values())
+    dask_at = f" at {mc.runs} runs" + ("" if mc.runs >= DASK_RUNS else
+                                       f" (target's size {DASK_RUNS}: not run here)")
+    rows = [
+        ("8 ms harness / floor (RT, Kelly; PUMA)", r8, f"<= {TARGET_8MS:g}",
+         _verdict(m8 <= TARGET_8MS)),
+        ("1 ms single episode / floor (RT; PUMA)", r1, f"<= {TARGET_1MS:g}",
+         _verdict(m1 <= TARGET_1MS)),
+        (f"batched 1 ms, B = {BATCH_SIZE} (ideal; Kalman)", rb, f"<= {BATCHED_TARGET:g}",
+         _verdict(max(batched[k] for k in kb) <= BATCHED_TARGET)),
+        ("Monte Carlo, 2 workers vs 1", f"{mc.speedup:.2f} (processes)",
+         f">= {SPEEDUP_2:g} with threads", _verdict(mc.speedup >= SPEEDUP_2) +
+         " on processes (no thread scheduler yet)"),
+        ("dask-local vs processes", f"{mc.dask_overhead_pct:+.1f} %{dask_at}",
+         f"<= {DASK_PCT:g} % at {DASK_RUNS}", _verdict(
+             mc.dask_overhead_pct <= DASK_PCT if mc.runs >= DASK_RUNS else None)),
+        (f"scaling N = {', '.join(map(str, scale))} (cost per episode vs N = {n0})",
+         f"{dev:+.1f} %", f"<= {LINEAR_PCT:g} %", _verdict(dev <= LINEAR_PCT)),
+        ("make bench, cold results folder", "run make bench (it times itself)",
+         "<= 2 min 30 s", _verdict(None)),
+        ("make test", "run make test", "<= 3 min; a quick subset <= 60 s", _verdict(None)),
+    ]
+    w = max(len(r[0]) for r in rows)
+    v = max(len(r[1]) for r in rows)
+    print(f"\n{'measure':{w}s}  {'this run':{v}s}  {'target':32s}  verdict")
+    for m, val, tgt, ver in rows:
+        print(f"{m:{w}s}  {val:{v}s}  {tgt:32s}  {ver}")
+    return rows

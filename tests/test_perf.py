@@ -35,3 +35,35 @@ def test_floor_replay_check_can_fail():
     floor = Floor(cfg, "kelly", ep, 2)
     floor.u = floor.u[:1] + [u * 1.01 for u in floor.u[1:]]
     assert not floor.replays_episode()
+
+
+def test_scaling_measures_a_cost_per_episode_at_each_size():
+    """The scaling line runs (its numbers are ``make perf``'s business, not a test's)."""
+    from bench.perf import measure_scaling
+
+    per = measure_scaling((2, 3), repeat=1, case=("rt-motor", "kelly", {"duration": 0.02}))
+    assert set(per) == {2, 3} and all(0 < t < 10 for t in per.values())
+
+
+def test_the_table_says_met_missed_or_not_measured(capsys):
+    """Each row's verdict follows its target; dask-local's is given only at the target's size,
+    make bench's and make test's are not measured by make perf."""
+    from bench.mc.throughput import Throughput
+    from bench.perf import print_targets
+
+    single = {("rt-equivalent", "kelly"): 1.2, ("puma-nominal-8ms", "kelly"): 1.31,
+              ("puma-nominal", "kelly"): 2.4}
+    batched = {"rt-equivalent / kelly": 1.25, "rt-equivalent + Kalman / kelly": 1.29}
+    wall = {"processes ×1": 10.0, "processes ×2": 5.0, "dask-local ×2": 5.25}
+    small = Throughput(runs=640, jobs=2, wall_s=wall)
+    rows = print_targets(single, batched, small, {64: 1.0, 256: 1.05, 1024: 1.11})
+    verdicts = [r[3] for r in rows]
+    assert verdicts[:3] == ["missed", "met", "met"]  # 1.31 > 1.3: the PUMA misses
+    assert verdicts[3].startswith("met")  # 2.0 >= 1.9
+    assert verdicts[4] == "not measured here"  # 640 runs, not 2560
+    assert verdicts[5] == "missed"  # +11 % > 10 %
+    assert verdicts[6:] == ["not measured here"] * 2
+    big = Throughput(runs=2560, jobs=2, wall_s=wall)
+    assert print_targets(single, batched, big, {64: 1.0, 1024: 1.1})[4][3] == "met"
+    out = capsys.readouterr().out
+    assert "<= 1.3" in out and "+5.0 %" in out and "1.20; 1.31" in out
