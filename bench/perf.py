@@ -31,8 +31,6 @@ from bench.sim.episode import Episode
 from bench.sim.timing import substeps
 from dynamics.model import PinocchioModel
 
-#: target for the harness / floor ratio: the harness may cost at most twice the bare loop
-TARGET = 2.0
 #: the targets of the performance table (:func:`print_targets`): 8-ms harness / floor, 1-ms
 #: single episode / floor, batched 1-ms episodes (B = 32) / floor, Monte Carlo 2 workers vs 1,
 #: dask-local's extra time over processes [%] and at how many runs, linear scaling [%]
@@ -178,15 +176,17 @@ def perf_command(args: Any) -> int:
     if args.repeat < 1:
         raise OutOfRangeError("--repeat", args.repeat, ">= 1")
     print(f"{'episode':44s} {'Ts [ms]':>7s} {'pin/step':>8s} {'harness [ms]':>12s} "
-          f"{'floor [ms]':>10s} {'ratio':>6s} {'real-time x':>11s}  target ratio <= {TARGET:g}")
+          f"{'floor [ms]':>10s} {'ratio':>6s} {'real-time x':>11s}  target ratio (8 ms <= "
+          f"{TARGET_8MS:g}, 1 ms <= {TARGET_1MS:g})")
     single: dict[tuple[str, str], float] = {}
     for sc, c, ov in CASES:
         r = measure(sc, c, ov, args.repeat)
         single[sc, c] = r["ratio"]
+        target = TARGET_8MS if r["Ts"] >= 0.008 else TARGET_1MS
         note = "" if r["replayed"] else "  (floor did not replay the episode exactly)"
         print(f"{sc + ' / ' + c:44s} {1e3 * r['Ts']:7.0f} {r['pin_calls']:8.1f} "
               f"{1e3 * r['harness_s']:12.2f} {1e3 * r['floor_s']:10.2f} {r['ratio']:6.2f} "
-              f"{r['rtf']:11.1f}  {'met' if r['ratio'] <= TARGET else 'missed'}{note}")
+              f"{r['rtf']:11.1f}  {'met' if r['ratio'] <= target else 'missed'}{note}")
     print("\nSlotine-Li regressor Y(q, q̇, q̇_r, q̈_r), one call:")
     from bench.experiments.scenarios import SCENARIOS
 
@@ -256,11 +256,11 @@ def _throughput() -> Any:
     print(f"\nMonte Carlo throughput ({r.runs} episodes of rt-motor, kelly + slotine_li):")
     for label, rate in r.rate.items():
         print(f"  {label:16s} {rate:7.1f} episodes/s   ({r.wall_s[label]:6.1f} s)")
-    print(f"  2 vs 1 worker: {r.speedup:.2f}  (target >= {SPEEDUP_TARGET:g}: "
-          f"{'met' if r.speedup >= SPEEDUP_TARGET else 'missed'})")
+    print(f"  2 vs 1 worker: {r.speedup:.2f}  (the table's target: >= {SPEEDUP_2:g} with "
+          f"threads; bench.mc.throughput's own for processes: >= {SPEEDUP_TARGET:g})")
     print(f"  dask-local vs processes: {r.dask_overhead_pct:+.1f} %  (target <= "
-          f"{OVERHEAD_TARGET:g} %: {'met' if r.dask_overhead_pct <= OVERHEAD_TARGET else 'missed'};"
-          f" of it, cluster start + imports + close: {r.dask_fixed_s:.1f} s)")
+          f"{OVERHEAD_TARGET:g} % at {DASK_RUNS} runs; of it, cluster start + imports + close: "
+          f"{r.dask_fixed_s:.1f} s)")
     return r
 
 
