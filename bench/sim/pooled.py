@@ -92,25 +92,29 @@ def pooled_lanes(setups: Sequence[Setup], warned: list[str], threads: int | None
         pool.set_models(models[0] if all(m is models[0] for m in models) else models)
     except (mujoco.FatalError, ValueError):
         return lanes
-    return PooledLanes(setups, warned, pool)
+    return PooledLanes.over(lanes, pool)
 
 
 class PooledLanes(ManyLanes):
-    """B episodes in lockstep whose physics is one ``mujoco.batch.Batch`` (module docstring).
+    """B episodes in lockstep whose physics is one ``mujoco.batch.Batch`` (module docstring):
+    :meth:`over` a batch's :class:`~bench.sim.lanes.ManyLanes` (not yet started) for which
+    :func:`why_not_pooled` is ``None``."""
 
-    Args:
-        setups: the episodes (stackable, and :func:`why_not_pooled` is ``None``).
-        warned: the list MuJoCo's warnings of the whole batch go to.
-        pool: the batch of ``len(setups)`` simulations, on the episodes' models.
-    """
+    pool: mujoco.batch.Batch
+    models: list[mujoco.MjModel]
+    substeps: int
+    ids: Array | None = None
 
-    def __init__(self, setups: Sequence[Setup], warned: list[str],
-                 pool: mujoco.batch.Batch) -> None:
-        super().__init__(setups, warned)
-        self.pool = pool
-        self.models = [s.plant.model for s in setups]
-        self.substeps = setups[0].substeps
-        self.ids: Array | None = None
+    @classmethod
+    def over(cls, lanes: ManyLanes, pool: mujoco.batch.Batch) -> PooledLanes:
+        """The lanes of ``lanes`` (their records, references and ``MjData``, taken over) on
+        ``pool``, a batch of ``len(lanes.setups)`` simulations on the episodes' models."""
+        run = cls.__new__(cls)
+        run.__dict__.update(lanes.__dict__)
+        run.pool = pool
+        run.models = [s.plant.model for s in lanes.setups]
+        run.substeps = lanes.setups[0].substeps
+        return run
 
     def start(self) -> list[Array]:
         x0 = super().start()  # every episode started as alone, in its own MjData
