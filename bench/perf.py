@@ -178,10 +178,10 @@ def perf_command(args: Any) -> int:
     print(f"{'episode':44s} {'Ts [ms]':>7s} {'pin/step':>8s} {'harness [ms]':>12s} "
           f"{'floor [ms]':>10s} {'ratio':>6s} {'real-time x':>11s}  target ratio (8 ms <= "
           f"{TARGET_8MS:g}, 1 ms <= {TARGET_1MS:g})")
-    single: dict[tuple[str, str], float] = {}
+    single: dict[tuple[str, str, int], float] = {}  # by (scenario, controller, Ts [ms])
     for sc, c, ov in CASES:
         r = measure(sc, c, ov, args.repeat)
-        single[sc, c] = r["ratio"]
+        single[sc, c, round(1e3 * r["Ts"])] = r["ratio"]
         target = TARGET_8MS if r["Ts"] >= 0.008 else TARGET_1MS
         note = "" if r["replayed"] else "  (floor did not replay the episode exactly)"
         print(f"{sc + ' / ' + c:44s} {1e3 * r['Ts']:7.0f} {r['pin_calls']:8.1f} "
@@ -314,17 +314,18 @@ def _verdict(met: bool | None) -> str:
     return "not measured here" if met is None else ("met" if met else "missed")
 
 
-def print_targets(single: dict[tuple[str, str], float], batched: dict[str, float], mc: Any,
+def print_targets(single: dict[tuple[str, str, int], float], batched: dict[str, float], mc: Any,
                   scale: dict[int, float]) -> list[tuple[str, str, str, str]]:
     """Print (and return) the performance table: each measure, its value in this run, its
-    target and met / missed. ``make bench`` and ``make test`` are timed by those targets
-    themselves, not here."""
-    def ratios(*keys: tuple[str, str]) -> tuple[str, float]:
+    target and met / missed. ``single``: harness / floor by (scenario, controller, control
+    period [ms]); ``make bench`` and ``make test`` are timed by those targets themselves, not
+    here."""
+    def ratios(*keys: tuple[str, str, int]) -> tuple[str, float]:
         v = [single[k] for k in keys]
         return "; ".join(f"{x:.2f}" for x in v), max(v)
 
-    r8, m8 = ratios(("rt-equivalent", "kelly"), ("puma-nominal-8ms", "kelly"))
-    r1, m1 = ratios(("rt-equivalent", "kelly"), ("puma-nominal", "kelly"))
+    r8, m8 = ratios(("rt-equivalent", "kelly", 8), ("puma-nominal-8ms", "kelly", 8))
+    r1, m1 = ratios(("rt-equivalent", "kelly", 1), ("puma-nominal", "kelly", 1))
     kb = ("rt-equivalent / kelly", "rt-equivalent + Kalman / kelly")
     rb = "; ".join(f"{batched[k]:.2f}" for k in kb)
     n0 = min(scale)

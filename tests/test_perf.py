@@ -51,8 +51,9 @@ def test_the_table_says_met_missed_or_not_measured(capsys):
     from bench.mc.throughput import Throughput
     from bench.perf import print_targets
 
-    single = {("rt-equivalent", "kelly"): 1.2, ("puma-nominal-8ms", "kelly"): 1.31,
-              ("puma-nominal", "kelly"): 2.4}
+    # the RT robot at 8 ms and at 1 ms are rows of their own (one scenario, two periods)
+    single = {("rt-equivalent", "kelly", 8): 1.2, ("puma-nominal-8ms", "kelly", 8): 1.31,
+              ("rt-equivalent", "kelly", 1): 2.45, ("puma-nominal", "kelly", 1): 2.4}
     batched = {"rt-equivalent / kelly": 1.25, "rt-equivalent + Kalman / kelly": 1.29}
     wall = {"processes ×1": 10.0, "processes ×2": 5.0, "dask-local ×2": 5.25}
     small = Throughput(runs=640, jobs=2, wall_s=wall)
@@ -66,4 +67,4 @@ def test_the_table_says_met_missed_or_not_measured(capsys):
     big = Throughput(runs=2560, jobs=2, wall_s=wall)
     assert print_targets(single, batched, big, {64: 1.0, 1024: 1.1})[4][3] == "met"
     out = capsys.readouterr().out
-    assert "<= 1.3" in out and "+5.0 %" in out and "1.20; 1.31" in out
+    assert "<= 1.3" in out and "+5.0 %" in out and "1.20; 1.31" in out and "2.45; 2.40" in out
