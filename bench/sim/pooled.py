@@ -47,11 +47,12 @@ from bench.sim.plant import Plant
 from bench.sim.setup import Setup
 from controllers.base import Array
 
-#: the batch's threads by default. Measured with ``make perf`` on the 2-core machine while
-#: other jobs loaded it (load average ≈ 5): one 1-ms ``Batch.step`` of 32 RT-robot episodes
-#: cost 3.2–4.8 µs per episode-step on 1 thread against 7.2–11.8 µs on 2 (a second thread
-#: waits for a busy core), so 1; ``--threads 2`` (``simulate_batch(threads=2)``) on an idle
-#: machine
+#: the batch's threads by default. Measured on the 2-core machine while other jobs loaded it:
+#: at load average ≈ 5, one 1-ms ``Batch.step`` of 32 RT-robot episodes cost 3.2–4.8 µs per
+#: episode-step on 1 thread against 7.2–11.8 µs on 2 (a second thread waits for a busy core);
+#: in ``make perf`` at load ≈ 17, whole 1-s batches of 32 per episode over the floor: ideal
+#: Kelly 1.74 (1 thread) / 2.04 (2), Slotine-Li 1.34 / 1.79, Kalman + Kelly 2.16 / 1.97. So 1;
+#: ``simulate_batch(setups, threads=2)`` on an idle machine
 THREADS = 1
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
