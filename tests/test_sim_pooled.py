@@ -111,10 +111,13 @@ def test_warnings_and_divergence_as_alone(threads, pools):
 
 def test_what_the_pool_does_not_cover_keeps_the_mjdata_loop():
     """Torque limits (the applied input is read from MuJoCo), the XY-table's computed
-    coordinates, a law reading MuJoCo's q̈: ManyLanes, and still the single records."""
+    coordinates, a law reading MuJoCo's q̈, RK4's corrected DC-motor current: ManyLanes, and
+    still the single records."""
     cases = [("puma-nominal", "slotine_li", {"duration": 0.1, "puma560.torque_limits": 20.0}),
              ("xy-exp-rigid-diagonal", "slotine_li", {"duration": 0.1}),
-             ("rt-equivalent", "aid", {"duration": 0.1})]
+             ("rt-equivalent", "aid", {"duration": 0.1}),
+             # RK4 with the DC motor's exactly integrated current (bench/sim/activation.py)
+             ("rt-motor", "kelly", {"duration": 0.1})]
     for sc, c, o in cases:
         setups = [episode_setup(_cfg(sc, c, o), c) for _ in range(2)]
         lanes = pooled_lanes(setups, [], 2)
@@ -122,6 +125,7 @@ def test_what_the_pool_does_not_cover_keeps_the_mjdata_loop():
         assert pooled.why_not_pooled(lanes) is not None
     _check("puma-nominal", "slotine_li", [cases[0][2], {**cases[0][2], "theta0_fraction": 0.8}],
            2)
+    _check("rt-motor", "kelly", [cases[3][2], {**cases[3][2], "theta0_fraction": 0.8}], 2)
 
 
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])

@@ -42,6 +42,7 @@ import mujoco.batch
 import numpy as np
 
 from bench.errors import OutOfRangeError
+from bench.sim.activation import rk4_scale
 from bench.sim.lanes import ManyLanes, _reads_q
 from bench.sim.plant import Plant
 from bench.sim.setup import Setup
@@ -66,6 +67,8 @@ def why_not_pooled(lanes: ManyLanes) -> str | None:
         p = s.plant
         if type(p).physics is not Plant.physics or p.has_update or p.reads_applied:
             return f"{p.robot}: a physics step of its own"
+        if rk4_scale(p.model) is not None:  # Plant.physics corrects each RK4 step
+            return f"{p.robot}: RK4 with an exactly integrated activation (bench/sim/activation.py)"
         if p.model.nu != p.n:
             return f"{p.robot}: ctrl is not the controller's input"
         if s.sensing is not None and not _reads_q(p):
