@@ -73,6 +73,9 @@ RUN: dict[str, Spec] = {
     "divergence_bound": Spec("float", None, "m or rad",
                              "|error| that ends a run (None: the robot's)", 1e-9, 1e9),
     "seed": Spec("int", 0, doc="random seed (encoder noise)", lo=0, hi=2**31 - 1),
+    "q0_offset": Spec("float", None, "m or rad", "offset of the plant's initial position from "
+                      "the reference's start, per axis (None: none; the sensitivity ensembles "
+                      "of docs/convergence.md)", lo=-1e-3, hi=1e-3, shape="axis"),
 }
 #: the sensing parts, by owner name
 SENSING: dict[str, type[Params]] = {

@@ -119,6 +119,9 @@ def loop_setup(spec: RunSpec, ctrl: Controller | None = None, extra_rows: int = 
         divergence_bound=spec.divergence_bound, disturbance=robot.disturbance(),
         theta_true=robot.theta_true(), report_reference=robot.reference_report,
         config=spec.record(),
+        q0_offset=(None if spec["q0_offset"] is None else
+                   np.broadcast_to(np.asarray(spec["q0_offset"], dtype=float),
+                                   (robot.model().n,)).copy()),
     )
     return LoopSetup(**common) if ctrl is None else Setup(controller=ctrl, **common)
 

@@ -34,7 +34,7 @@ _DATAS: dict[int, tuple[mujoco.MjModel, list[mujoco.MjData]]] = {}
 
 def start_episode(s: LoopSetup, ctrl: Controller | None, d: mujoco.MjData, rows: int,
                   records: tuple[Array, Array] | None = None) -> tuple[Array, Array, Array]:
-    """Put the plant at the reference's start, start the observer, allocate ``rows`` rows of
+    """Put the plant at the reference's start (offset by ``q0_offset``), start the observer, allocate ``rows`` rows of
     the plant's records (``records``: into these arrays) and build :math:`x_c(0)`.
 
     Returns:
@@ -44,7 +44,7 @@ def start_episode(s: LoopSetup, ctrl: Controller | None, d: mujoco.MjData, rows:
     """
     plant, sensing, a = s.plant, s.sensing, s.ahead
     Rq, Rqd, _ = s.reference
-    plant.reset(d, Rq[0], Rqd[0])
+    plant.reset(d, Rq[0] if s.q0_offset is None else Rq[0] + s.q0_offset, Rqd[0])
     if s.disturbance is not None:
         plant.disturb(d, s.disturbance)
     q0, qd0, _ = plant.read(d)

@@ -9,7 +9,7 @@ them but the plant's and the observer's state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from bench.sim.plant import Plant
@@ -38,6 +38,8 @@ class LoopSetup:
         theta_true: the plant's true θ (for the record).
         report_reference: desired report coordinates on the recorded grid (T × k).
         config: the run's configuration (for the record).
+        q0_offset: the plant's initial position minus the reference's start (controller
+            coordinates), or ``None`` (the plant starts on the reference).
     """
 
     plant: Plant
@@ -54,6 +56,7 @@ class LoopSetup:
     theta_true: Array
     report_reference: Any
     config: dict[str, Any]
+    q0_offset: Array | None = field(default=None, kw_only=True)
 
     @property
     def ahead(self) -> int:
