@@ -34,8 +34,9 @@ _DATAS: dict[int, tuple[mujoco.MjModel, list[mujoco.MjData]]] = {}
 
 def start_episode(s: LoopSetup, ctrl: Controller | None, d: mujoco.MjData, rows: int,
                   records: tuple[Array, Array] | None = None) -> tuple[Array, Array, Array]:
-    """Put the plant at the reference's start (offset by ``q0_offset``), start the observer, allocate ``rows`` rows of
-    the plant's records (``records``: into these arrays) and build :math:`x_c(0)`.
+    """Put the plant at the reference's start (offset by the setup's ``q0_offset``), start
+    the observer, allocate ``rows`` rows of the plant's records (``records``: into these
+    arrays) and build :math:`x_c(0)`.
 
     Returns:
         ``(q0, q̇0, x0)``: the plant's initial state (controller coordinates, copies) and the

@@ -44,6 +44,21 @@ STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
 INTEGRATORS = ("euler", "implicitfast", "rk4")
 #: every (integrator, physics_dt) of the study, coarsest first per integrator
 LADDER = tuple((i, dt) for i in INTEGRATORS for dt in STEPS)
+#: finer RK4 steps of a chapter's ladder [s]: Tar's SVD laws converge at first order (the
+#: engine's q̈ is one physics step old, docs/convergence.md), converged from 1/16 ms
+EXTRA_RK4_STEPS: dict[str, tuple[float, ...]] = {"tar": (6.25e-5, 3.125e-5)}
+
+
+def ladder(chapter: str) -> tuple[tuple[str, float], ...]:
+    """The chapter's settings: :data:`LADDER` and its :data:`EXTRA_RK4_STEPS`."""
+    return LADDER + tuple(("rk4", dt) for dt in EXTRA_RK4_STEPS.get(chapter, ()))
+
+
+def steps(chapter: str, integrator: str) -> tuple[float, ...]:
+    """The chapter's physics steps of one integrator, coarsest first."""
+    return tuple(dt for i, dt in ladder(chapter) if i == integrator)
+
+
 #: MuJoCo's force evaluations per physics step (RK4: four stages)
 STAGES = {"euler": 1, "implicitfast": 1, "implicit": 1, "rk4": 4}
 
@@ -181,7 +196,7 @@ def evaluate(chapter: str, rows: Mapping[tuple[str, float], Sequence[Mapping[str
     """
     settings = []
     for integ in INTEGRATORS:
-        for dt, fine_dt in itertools.pairwise(STEPS):
+        for dt, fine_dt in itertools.pairwise(steps(chapter, integ)):
             coarse, fine = rows[(integ, dt)], rows[(integ, fine_dt)]
             worst, where_ = 0.0, ""
             fam = dict.fromkeys(FLOORS, 0.0)
@@ -226,13 +241,31 @@ def _table(chapter: str, res: Mapping[str, Any]) -> str:
 def convergence(chapter: str, runner: Runner) -> dict[str, Any]:
     """Run one chapter's ladder and return its table (:func:`evaluate`) and its text."""
     rows: dict[tuple[str, float], list[dict[str, Any]]] = {}
-    for integ, dt in LADDER:
+    for integ, dt in ladder(chapter):
         rows[(integ, dt)] = runner(_jobs(chapter, integ, dt))
     durations = [get_scenario(sc).effective(extra, c).timing.duration
                  for sc, ctrls, extra in CHAPTERS[chapter] for c in ctrls]
     res = evaluate(chapter, rows, durations)
     res["table"] = _table(chapter, res)
-    res["runs"] = [j.run_id for integ, dt in LADDER for j in _jobs(chapter, integ, dt)]
+    res["runs"] = [j.run_id for integ, dt in ladder(chapter) for j in _jobs(chapter, integ, dt)]
+    from bench.studies.sensitivity import sensitivity
+
+    res["sensitivity"] = sens = sensitivity(chapter, runner)
+    # the declared setting under both rules: the ordinary one for the insensitive runs, the
+    # ensemble one for the sensitive runs (docs/convergence.md, "Sensitive runs")
+    integ, dt = default_setting(chapter)
+    fine = [s for s in steps(chapter, integ) if s < dt * (1 - 1e-9)]
+    if fine and (integ, dt) in rows:
+        pairs = zip(rows[(integ, dt)], rows[(integ, fine[0])], sens, strict=True)
+        res["default"]["converged_with_ensembles"] = all(
+            e["converged"] if e["sensitive"] else max(change(a, b).values()) < TOL
+            for a, b, e in pairs)
+    else:
+        res["default"]["converged_with_ensembles"] = False
+    res["table"] += "\n" + "\n".join(
+        f"  {e['run']}: twin {e['twin_change']:.2e}, "
+        + (f"sensitive, ensemble {'converged' if e['converged'] else 'NOT converged'}"
+           if e["sensitive"] else "not sensitive") for e in sens)
     return res
 
 
