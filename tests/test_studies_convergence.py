@@ -7,6 +7,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bench.studies import convergence as N
@@ -61,10 +62,10 @@ CASES = [
     pytest.param("xy-sim", "slotine_li", {}, id="4", marks=pytest.mark.xfail(
         strict=True, reason=NOT_CONVERGED + ": implicitfast at 1 ms, errors ×1.9")),
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": quantised loop, θ̂ drift ×20")),
-    pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar",
-                 marks=pytest.mark.xfail(strict=True, reason=NOT_CONVERGED
-                                         + ": RK4 at 1 ms, high-frequency share 10 %")),
+        strict=True, reason=NOT_CONVERGED + ": implicitfast 1 ms; also under the ensemble rule "
+        "(hf_theta −31 %, θ̂ drift ×0.85 … ×22 at a 1-nm ensemble's spread)")),
+    # Tar's SVD laws at their declared RK4 1/16 ms (measured: 0.58 % on halving)
+    pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar"),
     pytest.param("puma-nominal", "kelly", {}, id="arms"),
 ]
 
@@ -83,3 +84,56 @@ def test_declared_physics_is_converged(run_scenario, scenario, controller, extra
         rows.append({**compute(ep, scenario).to_dict(), "run_id": scenario})
     worst = max(N.change(*rows).values())
     assert worst < N.TOL, f"{scenario}/{controller}: {worst:.3g}"
+
+
+# --- sensitive runs: the twin and the ensemble rule (bench/studies/sensitivity.py) ----------
+def _members(values, metric="rms_error"):
+    return [_row(**{metric: [v]}) for v in values]
+
+
+def test_the_ensemble_rule_passes_a_shift_below_one_percent_or_within_the_resolution() -> None:
+    from bench.studies import sensitivity as S
+
+    rng = np.random.default_rng(1)
+    base = 1e-3 * (1 + 0.02 * rng.standard_normal(16))
+    assert S.ensemble_change(_members(base), _members(base))["rms_error"]["converged"]
+    # a 0.5 % shift of every member: |r| < 1 %
+    assert S.ensemble_change(_members(base), _members(base * 1.005))["rms_error"]["converged"]
+    # a 5 % shift with a 2 % spread: the interval excludes 0
+    r = S.ensemble_change(_members(base), _members(base * 1.05))["rms_error"]
+    assert not r["converged"] and r["ci"][0] > 0 and r["rel"] == pytest.approx(0.05 / 1.05,
+                                                                               rel=0.2)
+    # unpaired noise of 2 %: the medians differ, the interval contains 0 inside ±10 %
+    other = 1e-3 * (1 + 0.02 * rng.standard_normal(16))
+    r = S.ensemble_change(_members(base), _members(other))["rms_error"]
+    assert r["converged"] == (abs(r["rel"]) < N.TOL or r["ci"][0] <= 0 <= r["ci"][1])
+    assert -S.ENSEMBLE_RESOLUTION < r["ci"][0] and r["ci"][1] < S.ENSEMBLE_RESOLUTION
+    # a spread of ×10: the interval is wider than ±10 %, so not converged (not resolved)
+    wide = 1e-3 * rng.uniform(0.1, 2.0, 16)
+    wide2 = 1e-3 * rng.uniform(0.1, 2.0, 16)
+    r = S.ensemble_change(_members(wide), _members(wide2))["rms_error"]
+    assert abs(r["rel"]) < N.TOL or not r["converged"]
+    assert r["ci"][1] - r["ci"][0] > 2 * S.ENSEMBLE_RESOLUTION
+
+
+def test_the_ensemble_refuses_a_diverged_member_and_the_offsets_are_fixed() -> None:
+    from bench.studies import sensitivity as S
+
+    a = _members([1e-3] * 4)
+    b = [*_members([1e-3] * 3), _row(rms_error=[1e-3], diverged=True)]
+    assert S.ensemble_change(a, b)["rms_error"]["rel"] == math.inf
+    off = S.ensemble_offsets(2)
+    assert off == S.ensemble_offsets(2) and len(off) == S.K_MEMBERS
+    assert max(abs(x) for o in off for x in o) <= S.DELTA
+    assert S.sensitive(_row(rms_error=[1e-3]), _row(rms_error=[1.02e-3]))
+    assert not S.sensitive(_row(rms_error=[1e-3]), _row(rms_error=[1.0001e-3]))
+
+
+def test_q0_offset_moves_the_start_and_is_checked(run_scenario) -> None:
+    from bench.errors import ConfigError
+
+    ep = run_scenario("rt-equivalent", "kelly", duration=0.01, q0_offset=[1e-4, -2e-4])
+    ep0 = run_scenario("rt-equivalent", "kelly", duration=0.01)
+    assert np.allclose(ep.q[0] - ep0.q[0], [1e-4, -2e-4], atol=1e-12, rtol=0)
+    with pytest.raises(ConfigError, match="q0_offset"):
+        run_scenario("rt-equivalent", "kelly", q0_offset=0.1)

@@ -9,6 +9,7 @@ import importlib
 #: every module that registers studies, in the order the benchmark runs them
 MODULES = ("bench.studies.arms", "bench.studies.fair_tuning", "bench.studies.tar",
            "bench.studies.inputs", "bench.studies.tuning", "bench.studies.convergence",
+           "bench.studies.sensitivity",
            "bench.studies.identification")
 
 

@@ -29,12 +29,11 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import get_scenario
-from bench.studies.registry import Job, Runner, study
+from bench.studies.registry import Job, Runner
 
 #: converged: every metric changes by less than this share on the next refinement
 TOL = 0.01
@@ -248,35 +247,4 @@ def convergence(chapter: str, runner: Runner) -> dict[str, Any]:
     res = evaluate(chapter, rows, durations)
     res["table"] = _table(chapter, res)
     res["runs"] = [j.run_id for integ, dt in ladder(chapter) for j in _jobs(chapter, integ, dt)]
-    from bench.studies.sensitivity import sensitivity
-
-    res["sensitivity"] = sens = sensitivity(chapter, runner)
-    # the declared setting under both rules: the ordinary one for the insensitive runs, the
-    # ensemble one for the sensitive runs (docs/convergence.md, "Sensitive runs")
-    integ, dt = default_setting(chapter)
-    fine = [s for s in steps(chapter, integ) if s < dt * (1 - 1e-9)]
-    if fine and (integ, dt) in rows:
-        pairs = zip(rows[(integ, dt)], rows[(integ, fine[0])], sens, strict=True)
-        res["default"]["converged_with_ensembles"] = all(
-            e["converged"] if e["sensitive"] else max(change(a, b).values()) < TOL
-            for a, b, e in pairs)
-    else:
-        res["default"]["converged_with_ensembles"] = False
-    res["table"] += "\n" + "\n".join(
-        f"  {e['run']}: twin {e['twin_change']:.2e}, "
-        + (f"sensitive, ensemble {'converged' if e['converged'] else 'NOT converged'}"
-           if e["sensitive"] else "not sensitive") for e in sens)
     return res
-
-
-def _register(chapter: str) -> None:
-    @study(f"N{chapter}-convergence", chapter)
-    def _study(folder: Path, runner: Runner) -> dict[str, Any]:
-        return convergence(chapter, runner)
-
-    _study.__doc__ = f"Numerical convergence of chapter {chapter}'s physics."
-
-
-for _ch in CHAPTERS:
-    _register(_ch)
-del _ch

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,16 +31,19 @@ import numpy as np
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import get_scenario
 from bench.studies.convergence import (
+    CHAPTERS,
     FLOORS,
     TOL,
     _jobs,
     _vector,
     change,
+    convergence,
     default_setting,
     family,
     metrics_read,
+    steps,
 )
-from bench.studies.registry import Job, Runner
+from bench.studies.registry import Job, Runner, study
 
 #: the twin's and the members' initial position offset scale δ [m or rad] (1 nm: ~4e-5 count)
 DELTA = 1e-9
@@ -88,7 +92,7 @@ def ensemble_change(coarse: Sequence[Mapping[str, Any]], fine: Sequence[Mapping[
             if np.isnan(xa).all() and np.isnan(xb).all():
                 continue
             if bad or not (np.isfinite(xa).all() and np.isfinite(xb).all()):
-                if not np.array_equal(xa, xb, equal_nan=True):
+                if bad or not np.array_equal(xa, xb, equal_nan=True):
                     worst = {"rel": math.inf, "ci": (-math.inf, math.inf), "converged": False}
                 continue
             s = max(abs(float(np.median(xb))), FLOORS[family(m)])
@@ -110,7 +114,8 @@ def spread(rows: Sequence[Mapping[str, Any]], metric: str) -> list[tuple[float, 
     out = []
     for i in range(len(vals[0]) if vals and vals[0] else 0):
         x = np.array([np.nan if v[i] is None else v[i] for v in vals], dtype=float)
-        out.append((float(np.nanmin(x)), float(np.nanmedian(x)), float(np.nanmax(x))))
+        out.append((math.nan,) * 3 if np.isnan(x).all() else
+                   (float(np.nanmin(x)), float(np.nanmedian(x)), float(np.nanmax(x))))
     return out
 
 
@@ -149,3 +154,37 @@ def sensitivity(chapter: str, runner: Runner) -> list[dict[str, Any]]:
             entry["spread"] = {m: spread(coarse, m) for m in metrics_read()}
         out.append(entry)
     return out
+
+
+def with_sensitivity(chapter: str, runner: Runner, res: dict[str, Any]) -> dict[str, Any]:
+    """Add the chapter's :func:`sensitivity` to its convergence table ``res``, and the
+    declared setting's verdict under both rules (``default.converged_with_ensembles``): the
+    ordinary one for the insensitive runs, the ensemble one for the sensitive runs."""
+    res["sensitivity"] = sens = sensitivity(chapter, runner)
+    integ, dt = default_setting(chapter)
+    fine = [s for s in steps(chapter, integ) if s < dt * (1 - 1e-9)]
+    ok = bool(fine)
+    if fine:
+        pairs = zip(runner(_jobs(chapter, integ, dt)), runner(_jobs(chapter, integ, fine[0])),
+                    sens, strict=True)
+        ok = all(e["converged"] if e["sensitive"] else max(change(a, b).values()) < TOL
+                 for a, b, e in pairs)
+    res["default"]["converged_with_ensembles"] = ok
+    res["table"] += "\n" + "\n".join(
+        f"  {e['run']}: twin {e['twin_change']:.2e}, "
+        + (f"sensitive, ensemble {'converged' if e['converged'] else 'NOT converged'}"
+           if e["sensitive"] else "not sensitive") for e in sens)
+    return res
+
+
+def _register(chapter: str) -> None:
+    @study(f"N{chapter}-convergence", chapter)
+    def _study(folder: Path, runner: Runner) -> dict[str, Any]:
+        return with_sensitivity(chapter, runner, convergence(chapter, runner))
+
+    _study.__doc__ = f"Numerical convergence of chapter {chapter}'s physics."
+
+
+for _ch in CHAPTERS:
+    _register(_ch)
+del _ch
