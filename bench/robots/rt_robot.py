@@ -294,15 +294,11 @@ class RTRobot(Robot):
 # (measured: estimates then stay within 4 %; see controllers/svd.py).
 _RT = {"robot": "rt_robot", "trajectory": "rt_pick_place", "duration": 3.0,
        "control_period": 0.001, "integrator": "rk4", "svd_atol": 3.0}
-# Tar's SVD laws read MuJoCo's q̈, one physics step old: their runs converge at first order in
-# physics_dt (the change halves with the step) and are converged (< 1 % on halving) from RK4 at
-# 1/16 ms, the step they run at here (docs/convergence.md, "Tar"; 16x the physics evaluations).
-_SVD_STEP = {c: {"physics_dt": 6.25e-5} for c in ("slotine_li_svd", "aid_svd")}
 sc, sw = ScenarioDecl.of, SweepDecl.of
 DECLARATIONS: tuple[Declaration, ...] = (
     sc("rt-equivalent", "91.044 §3.4.1", ("3.6", "3.7", "3.8", "3.9", "3.10"),
        "RT robot, plant = controller model, λ = 25, 0 % initial estimates",
-       chapter="3", **_RT, variant="equivalent", by_controller=_SVD_STEP, **{"lambda": 25.0}),
+       chapter="3", **_RT, variant="equivalent", **{"lambda": 25.0}),
     sc("rt-motor", "91.044 §3.4.2", ("3.11", "3.12", "3.13", "3.14", "3.15"),
        "RT robot with unmodelled DC-motor dynamics (3.15), λ = 10, 100 % initial estimates",
        chapter="3", **_RT, variant="motor", theta0_fraction=1.0, **{"lambda": 10.0}),

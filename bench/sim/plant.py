@@ -228,11 +228,17 @@ class Plant(ABC):
     def sample(self, k: int, acceleration: bool) -> tuple[Array, Array, Array | None]:
         """Record the engine state of sample ``k``; return the true ``(q, q̇, q̈)``.
 
-        ``q̈`` (the last physics step's) only when ``acceleration``, else None. For a direct
-        plant ``q`` and ``q̇`` are views of the records (they never change afterwards); every
-        array returned is read-only (the law's inputs, ``bench/sim/law.py``).
+        ``q̈`` (at the sample, recomputed by ``mj_forward``) only when ``acceleration``, else
+        None. For a direct plant ``q`` and ``q̇`` are views of the records (they never change
+        afterwards); every array returned is read-only (the law's inputs, ``bench/sim/law.py``).
         """
         self._qpos[k], self._qvel[k] = self._qpos_live, self._qvel_live
+        if acceleration:
+            # q̈ at the sample (its left limit under the input held over the period that just
+            # ended), not the last physics step's, which lags by one step and makes a law that
+            # reads it converge only at first order in physics_dt (docs/convergence.md, "Tar");
+            # mj_forward writes no state the next mj_step reads
+            mujoco.mj_forward(self.model, self._d)
         direct = self.direct
         if direct is not None:
             qdd = read_only(self._d.qacc[direct[1]].copy()) if acceleration else None
@@ -301,7 +307,7 @@ class Plant(ABC):
 
     @abstractmethod
     def read(self, d: mujoco.MjData) -> tuple[Array, Array, Array]:
-        """True ``(q, q̇, q̈)`` in controller coordinates (q̈ of the last physics step)."""
+        """True ``(q, q̇, q̈)`` in controller coordinates (``d.qacc`` as the data holds it)."""
 
     @abstractmethod
     def write(self, d: mujoco.MjData, u: Array) -> None:

@@ -43,19 +43,11 @@ STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
 INTEGRATORS = ("euler", "implicitfast", "rk4")
 #: every (integrator, physics_dt) of the study, coarsest first per integrator
 LADDER = tuple((i, dt) for i in INTEGRATORS for dt in STEPS)
-#: finer RK4 steps of a chapter's ladder [s]: Tar's SVD laws converge at first order (the
-#: engine's q̈ is one physics step old, docs/convergence.md), converged from 1/16 ms
-EXTRA_RK4_STEPS: dict[str, tuple[float, ...]] = {"tar": (6.25e-5, 3.125e-5)}
 
 
-def ladder(chapter: str) -> tuple[tuple[str, float], ...]:
-    """The chapter's settings: :data:`LADDER` and its :data:`EXTRA_RK4_STEPS`."""
-    return LADDER + tuple(("rk4", dt) for dt in EXTRA_RK4_STEPS.get(chapter, ()))
-
-
-def steps(chapter: str, integrator: str) -> tuple[float, ...]:
-    """The chapter's physics steps of one integrator, coarsest first."""
-    return tuple(dt for i, dt in ladder(chapter) if i == integrator)
+def steps(integrator: str) -> tuple[float, ...]:
+    """The ladder's physics steps of one integrator, coarsest first."""
+    return tuple(dt for i, dt in LADDER if i == integrator)
 
 
 #: MuJoCo's force evaluations per physics step (RK4: four stages)
@@ -195,7 +187,7 @@ def evaluate(chapter: str, rows: Mapping[tuple[str, float], Sequence[Mapping[str
     """
     settings = []
     for integ in INTEGRATORS:
-        for dt, fine_dt in itertools.pairwise(steps(chapter, integ)):
+        for dt, fine_dt in itertools.pairwise(steps(integ)):
             coarse, fine = rows[(integ, dt)], rows[(integ, fine_dt)]
             worst, where_ = 0.0, ""
             fam = dict.fromkeys(FLOORS, 0.0)
@@ -240,11 +232,11 @@ def _table(chapter: str, res: Mapping[str, Any]) -> str:
 def convergence(chapter: str, runner: Runner) -> dict[str, Any]:
     """Run one chapter's ladder and return its table (:func:`evaluate`) and its text."""
     rows: dict[tuple[str, float], list[dict[str, Any]]] = {}
-    for integ, dt in ladder(chapter):
+    for integ, dt in LADDER:
         rows[(integ, dt)] = runner(_jobs(chapter, integ, dt))
     durations = [get_scenario(sc).effective(extra, c).timing.duration
                  for sc, ctrls, extra in CHAPTERS[chapter] for c in ctrls]
     res = evaluate(chapter, rows, durations)
     res["table"] = _table(chapter, res)
-    res["runs"] = [j.run_id for integ, dt in ladder(chapter) for j in _jobs(chapter, integ, dt)]
+    res["runs"] = [j.run_id for integ, dt in LADDER for j in _jobs(chapter, integ, dt)]
     return res

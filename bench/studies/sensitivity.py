@@ -162,7 +162,7 @@ def with_sensitivity(chapter: str, runner: Runner, res: dict[str, Any]) -> dict[
     ordinary one for the insensitive runs, the ensemble one for the sensitive runs."""
     res["sensitivity"] = sens = sensitivity(chapter, runner)
     integ, dt = default_setting(chapter)
-    fine = [s for s in steps(chapter, integ) if s < dt * (1 - 1e-9)]
+    fine = [s for s in steps(integ) if s < dt * (1 - 1e-9)]
     ok = bool(fine)
     if fine:
         pairs = zip(runner(_jobs(chapter, integ, dt)), runner(_jobs(chapter, integ, fine[0])),
