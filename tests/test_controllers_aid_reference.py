@@ -4,10 +4,15 @@ Scenario ``rt-equivalent`` (RT robot, 1 ms, ideal sensing, K_P = 100, K_D = 20, 
 Q = I) from 50 % initial estimates, where θ̂2 moves away from the truth (docs/aid_investigation.md).
 
 * The project's run is the oracle's *sampled* loop (MuJoCo's semi-implicit Euler, forward-Euler
-  estimates, q̈ one physics step old) to rounding: measured max |Δθ̂| = 5e-15 over 10 s.
+  estimates, q̈ of the sample's state under the input held over the period that just ended,
+  computed by the oracle's own dynamics) to rounding: measured over 2 s max |Δθ̂| = 1.8e-15,
+  max |Δq| = 4.4e-16. The oracle's loop with the q̈ one physics step old (what the harness read
+  before it called ``mj_forward`` at the sample) is 1.0e-3 away in θ̂, the one with q̈ under
+  the new τ_k 1.7e-3.
 * It differs from the *continuous* loop (exact q̈) by O(T_s): measured at 2 s, max |Δθ̂| =
-  3.3e-3 (θ̂3), 0.4 % of the estimates' motion; max |Δe| = 0.46 mm / 0.85 mrad; halving T_s
-  halves it (ratio 2.00).
+  3.1e-3 (θ̂3), 0.38 % of the estimates' motion; max |Δe| = 0.45 mm / 0.85 mrad; halving T_s
+  halves it (ratio 2.00; with the one-step-old q̈ it was 3.3e-3 and also 2.00: the sampling
+  of the law, not the q̈'s age, makes this difference).
 * Along the continuous loop V = xᵀPx + p̃ᵀΓp̃ is non-increasing with V(t) + ∫xᵀQx = V(0)
   (measured to 3e-12), and θ̂2 drifts all the same: the drift is the law's, not the code's
   and not the sampling's.
@@ -46,13 +51,15 @@ def cont():
 
 
 def test_project_is_the_sampled_reference_to_rounding(project) -> None:
-    s = R.sampled(T, TH0, acc="previous", plant="euler")
+    s = R.sampled(T, TH0, acc="sample", plant="euler")
     np.testing.assert_allclose(project.t, s["t"], atol=1e-12)
-    # measured 1.8e-15 (θ̂), 1.7e-18 (q): any change of sign, term, matrix or of the q̈'s age
-    # moves these by ≥ 1e-6
+    # measured 1.8e-15 (θ̂), 4.4e-16 (q): any change of sign, term, matrix or of the q̈'s
+    # instant moves these by ≥ 1e-6 (the one-step-old q̈: 1.0e-3 in θ̂, 2.4e-5 in q)
     assert np.max(np.abs(project.theta - s["p_hat"])) < 1e-9
     assert np.max(np.abs(project.q - s["q"])) < 1e-12
     assert np.max(np.abs(project.error - s["e"])) < 1e-12
+    lagged = R.sampled(T, TH0, acc="previous", plant="euler")
+    assert np.max(np.abs(project.theta - lagged["p_hat"])) > 1e-4  # measured 1.0e-3
 
 
 def test_project_is_within_O_of_the_sample_period_of_the_continuous_reference(project,
@@ -61,13 +68,13 @@ def test_project_is_within_O_of_the_sample_period_of_the_continuous_reference(pr
     pc, ec = cont["p_hat"][:n], cont["e"][:n]
     dp = np.max(np.abs(project.theta - pc), 0)
     motion = np.abs(project.theta[-1] - project.theta[0])  # (0.67, 1.06, 0.82)
-    # measured (1.4, 2.8, 3.3)e-3, i.e. ≤ 0.4 % of the motion
+    # measured (1.45, 2.69, 3.11)e-3, i.e. ≤ 0.38 % of the motion
     assert np.all(dp < 0.01) and np.all(dp < 0.015 * motion)
-    # measured 0.46 mm, 0.85 mrad (max); RMS over 2 s 30.2 vs 30.5 mm, 29.2 vs 29.7 mrad
+    # measured 0.45 mm, 0.85 mrad (max); RMS over 2 s 30.2 vs 30.5 mm, 29.2 vs 29.7 mrad
     assert np.all(np.max(np.abs(project.error - ec), 0) < [1.5e-3, 2.5e-3])
     np.testing.assert_allclose(R.rms(project.error), R.rms(ec), rtol=0.03)
     # the difference is first order in T_s: halving it halves the deviation (over 1 s,
-    # measured 3.3e-3 at 1 ms, ratio 2.00)
+    # measured 3.1e-3 at 1 ms, ratio 2.00)
     m = round(1.0 / 1e-3)
     d1 = np.max(np.abs(R.sampled(1.0, TH0)["p_hat"] - pc[:m]))
     d2 = np.max(np.abs(R.sampled(1.0, TH0, dt=5e-4)["p_hat"][::2] - pc[:m]))

@@ -155,18 +155,23 @@ def test_svd_estimation_error_never_grows(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", SVD)
-def test_absolute_floor_tames_a_delayed_acceleration(name: str) -> None:
-    # q̈ one period old (MuJoCo's qacc after mj_step): b = Ξ(p − p̂) + H Δq̈. At the rests of
-    # §3.2 (t = 1, 2, 3 s) σ_max(Ξ) ~ 1e-3, so a relative threshold alone inverts the mismatch.
+def test_absolute_floor_tames_the_held_input_mismatch(name: str) -> None:
+    # The harness's q̈ (MuJoCo's qacc after mj_forward at the sample) is that of the input held
+    # over the period that just ended: H q̈ + h = τ_{k−1}, while the rule's b is formed with the
+    # law's quantities at sample k, so b = Ξ(p − p̂) + O(τ_k − τ_{k−1}), one control period's
+    # change. At the rests of §3.2 (t = 1, 2, 3 s) σ_max(Ξ) ~ 1e-3, so a relative threshold
+    # alone inverts that mismatch; the floor svd_atol = 3 does not.
     q0, qd0 = A.reference(0.0)[:2]
     worst = {}
     for atol in (0.0, 3.0):
         c = make(name, TH0, extra={"svd_atol": atol})
-        out = A.rk4_closed_loop(c, A.reference, 4.0, DT, q0, qd0, sampled=True, delayed_acc=True)
+        out = A.rk4_closed_loop(c, A.reference, 4.0, DT, q0, qd0, sampled=True, held_acc=True)
         rel = np.abs(out["x"][:, :3] - A.THETA) / A.THETA
         worst[atol] = np.max(rel[out["t"] >= 2.0])
-    assert worst[0.0] > 0.3  # measured 0.74–1.0
-    assert worst[3.0] < 0.06  # measured 0.032–0.040
+    # measured 0.63–1.02 (with the q̈ one period old, as the harness read it before: 0.74–1.0;
+    # with the q̈ of the new τ_k, which no sampled loop can measure: 0.020–0.021)
+    assert worst[0.0] > 0.3
+    assert worst[3.0] < 0.06  # measured 0.038–0.042 (one period old: 0.032–0.040)
 
 
 def test_svd_too_large_step_grows_the_error() -> None:

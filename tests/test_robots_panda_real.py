@@ -233,6 +233,28 @@ def test_stepper_sets_the_friction_before_every_physics_step() -> None:
     assert np.array_equal(d1.qpos, d2.qpos) and np.array_equal(d1.qvel, d2.qvel)
 
 
+def test_sample_acceleration_carries_the_friction_of_the_sample_velocity() -> None:
+    """The q̈ a law reads at a sample solves the plant's dynamics with the friction of the
+    sample's own q̇: RNEA(q, q̇, q̈) (the independent model) = ctrl − τ_f(q̇), not the force of
+    the last physics step's start, which the data holds after the step."""
+    pin, pm = _independent_pinocchio()
+    pd = pm.createData()
+    plant = _robot().plant()
+    d = mujoco.MjData(plant.model)
+    for q, qd, _ in _samples(5):
+        plant.reset(d, q, qd)
+        plant.begin(d, 2)
+        plant.sample(0, True)
+        d.ctrl[:] = RNG.uniform(-5, 5, 7)
+        plant.physics(d, 1)()
+        stale = d.qfrc_applied.copy()
+        qs, qds, qdd = plant.sample(1, True)
+        tau_f = friction_torque(qds)
+        resid = pin.rnea(pm, pd, np.array(qs), np.array(qds), np.array(qdd)) + tau_f - d.ctrl
+        assert np.abs(resid).max() <= 1e-8 * np.abs(d.ctrl).max()
+        assert np.abs(stale + tau_f).max() > 1e-9  # the step moved q̇: the stale force differs
+
+
 @pytest.mark.parametrize("friction", [False, True])
 def test_theta_true_is_the_plant(friction: bool) -> None:
     """The vendor model's regressor times θ_true is the plant's rigid-body inverse dynamics

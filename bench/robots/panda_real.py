@@ -97,6 +97,15 @@ class PandaRealPlant(ArmPlant):
         self._dist[:] = np.asarray(f, dtype=float)
         self._set_force(d)
 
+    def sample(self, k: int, acceleration: bool) -> tuple[Array, Array, Array | None]:
+        """:meth:`bench.sim.plant.Plant.sample`, with the friction force set for the sample's
+        velocity before its ``mj_forward``: after :meth:`physics` the data holds the force of
+        the last step's start, so q̈ at the sample would carry τ_f of a velocity one step old
+        (the force set here is overwritten before the next step, the trajectory is unchanged)."""
+        if acceleration:
+            self._set_force(self._d)
+        return super().sample(k, acceleration)
+
     def physics(self, d: mujoco.MjData, nstep: int) -> Any:
         """``nstep`` physics steps, the friction force set before each."""
         m, vi, dist = self.model, self._vi, self._dist

@@ -24,8 +24,10 @@ class LoopSetup:
     Attributes:
         plant: the plant (its model and coordinate maps).
         sensing: encoders + observer, or ``None`` for ideal sensing (true state).
-        acceleration: the q̈ a law gets: ``"engine"`` (MuJoCo's, one physics step old),
-            ``"observer"`` (the observer's estimate) or ``"none"``.
+        acceleration: the q̈ a law gets: ``"engine"`` (MuJoCo's at the sample: the state of
+            sample k under the input held over the period that just ended, by ``mj_forward``,
+            :meth:`bench.sim.plant.Plant.sample`), ``"observer"`` (the observer's estimate)
+            or ``"none"``.
         reference: desired ``(q, q̇, q̈)`` on the grid ``t`` (``n_samples + a`` rows, or one
             more for an observation after the last sample).
         t: the sample times :math:`k T_s` of those rows [s].

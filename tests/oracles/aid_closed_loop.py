@@ -49,9 +49,14 @@ Two loops:
   :math:`\\hat p_{k+1} = \\hat p_k + dt\\,\\dot{\\hat p}_k` (forward Euler), the plant integrated
   by MuJoCo's semi-implicit Euler (``plant="euler"``: :math:`\\dot q_{k+1} = \\dot q_k + dt\\,\\ddot q_k`,
   :math:`q_{k+1} = q_k + dt\\,\\dot q_{k+1}`) or exactly under the held τ (``plant="exact"``,
-  four RK4 substeps per period); the q̈ of the rule is the exact one of sample k under τ_k
-  (``acc="current"``) or that of sample k − 1 under τ_{k−1} (``acc="previous"``: MuJoCo's
-  ``qacc`` read after ``mj_step``, zero at k = 0 where the robot is at rest with ctrl = 0).
+  four RK4 substeps per period); the q̈ of the rule is the exact one of the state of sample k
+  under the input held over the period that just ended, τ_{k−1} (``acc="sample"``, the
+  default: what the harness reads, MuJoCo's ``qacc`` after ``mj_forward`` at the sample, the left
+  limit for which H(q_k) q̈ + h = τ_{k−1} holds), that of sample k under the new τ_k
+  (``acc="current"``), or that of sample k − 1 under τ_{k−1} (``acc="previous"``: the
+  ``qacc`` of the last physics step, which the harness read before it called ``mj_forward`` at
+  the sample). At k = 0 the held input is ctrl = 0 and the robot is at rest, so the first two
+  give q̈ = 0 (no gravity in the RT robot's plane).
 
 Nothing here imports ``controllers`` or ``bench``.
 """
@@ -192,25 +197,30 @@ def continuous(t_end: float, theta0: Array, *, g: Gains = Gains(), ref: Referenc
 
 # --- sampled (the harness's scheme) ---------------------------------------------------------
 def sampled(t_end: float, theta0: Array, *, dt: float = 1e-3, g: Gains = Gains(),
-            ref: Reference = pick_place_continued, acc: str = "previous",
+            ref: Reference = pick_place_continued, acc: str = "sample",
             plant: str = "euler", theta: Array = THETA) -> dict[str, Array]:
-    """The sampled AID loop (see the module docstring): ``acc`` ∈ {"current", "previous"},
+    """The sampled AID loop (see the module docstring): ``acc`` ∈ {"sample", "current",
+    "previous"},
     ``plant`` ∈ {"euler", "exact"}. Returns ``t, q, qd, p_hat, e, ed, V, tau`` at the samples
     ``k dt``, k = 0 … N − 1 (``p_hat[k]`` the estimate used at sample k, as the project records
     θ̂)."""
-    if acc not in ("current", "previous") or plant not in ("euler", "exact"):
+    if acc not in ("sample", "current", "previous") or plant not in ("euler", "exact"):
         raise ValueError(f"acc={acc!r}, plant={plant!r}")
     P = lyapunov_P(g.kp, g.kd, g.q_weight)
     N = round(t_end / dt)
     q0, qd0, _ = ref(0.0)
     q, qd, ph = q0.copy(), qd0.copy(), np.asarray(theta0, float).copy()
     last = np.zeros(2)  # MuJoCo's qacc after mj_forward at rest with ctrl = 0
+    held = np.zeros(2)  # the input held over the period before sample k (ctrl = 0 at k = 0)
     out = {k: np.empty((N, m)) for k, m in (("q", 2), ("qd", 2), ("p_hat", 3), ("tau", 2))}
     for k in range(N):
         t = k * dt
         tau, _ = law(t, q, qd, None, ph, ref, g, P)
         qdd = forward_dynamics(q, qd, tau, theta)
-        _, phd = law(t, q, qd, qdd if acc == "current" else last, ph, ref, g, P)
+        seen = {"current": qdd, "previous": last}.get(acc)
+        if seen is None:  # "sample": the state of sample k under τ_{k−1}
+            seen = forward_dynamics(q, qd, held, theta)
+        _, phd = law(t, q, qd, seen, ph, ref, g, P)
         for key, val in (("q", q), ("qd", qd), ("p_hat", ph), ("tau", tau)):
             out[key][k] = val
         if plant == "euler":
@@ -225,7 +235,7 @@ def sampled(t_end: float, theta0: Array, *, dt: float = 1e-3, g: Gains = Gains()
                 k4 = _fp(y + h * k3, tau, theta)
                 y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             q, qd = y[:2], y[2:]
-        last = qdd
+        last, held = qdd, tau
         ph = ph + dt * phd
     tt = np.arange(N) * dt
     R = np.array([np.concatenate(ref(s)[:2]) for s in tt])
@@ -263,8 +273,10 @@ def gramian(ref: Reference, t0: float, t1: float, dt: float = 1e-3,
 #: (label, loop, keyword arguments): one thing varied at a time from the continuous loop
 VARIANTS: tuple[tuple[str, str, dict], ...] = (
     ("continuous, exact q̈", "continuous", {}),
-    ("sampled 1 ms, MuJoCo Euler plant, q̈ one step old (the harness)", "sampled",
-     {"acc": "previous", "plant": "euler"}),
+    ("sampled 1 ms, MuJoCo Euler plant, q̈ at the sample under τ_{k−1} (the harness)",
+     "sampled", {"acc": "sample", "plant": "euler"}),
+    ("sampled 1 ms, MuJoCo Euler plant, q̈ one step old (the harness before mj_forward)",
+     "sampled", {"acc": "previous", "plant": "euler"}),
     ("sampled 1 ms, MuJoCo Euler plant, q̈ of the sample", "sampled",
      {"acc": "current", "plant": "euler"}),
     ("sampled 1 ms, exact plant, q̈ of the sample", "sampled",

@@ -280,7 +280,8 @@ def closed_loop(ctrl, t_eval: Array, q0: Array, qd0: Array, *, motor: bool = Fal
 def rk4_closed_loop(ctrl: Controller, ref: Reference, t_end: float, dt: float,
                     q0: Array, qd0: Array, x0: Array | None = None, *,
                     theta: Array = THETA, disturbance: Array | None = None,
-                    sampled: bool = False, delayed_acc: bool = False) -> dict[str, Array]:
+                    sampled: bool = False, delayed_acc: bool = False,
+                    held_acc: bool = False) -> dict[str, Array]:
     """Run the controller on the analytic RT-robot with a fixed step ``dt``.
 
     ``sampled=False``: one RK4 on ``[q, q̇, x_c]`` (continuous controller). The law is called
@@ -289,8 +290,12 @@ def rk4_closed_loop(ctrl: Controller, ref: Reference, t_end: float, dt: float,
     the harness's scheme — τ held over dt, :math:`x_c` by forward Euler, plant by one RK4 step;
     q̈ passed to the law is the exact acceleration at the sample under the new τ, or with
     ``delayed_acc`` the one of the previous sample (state and τ one period old, as MuJoCo's
-    ``qacc`` read after ``mj_step``; zero at the first sample). ``disturbance``: a constant
-    external generalised force (F, M), unmodelled.
+    ``qacc`` read after ``mj_step``, what the harness passed before it called ``mj_forward`` at
+    the sample; zero at the first sample), or with ``held_acc`` the one of the sample's state
+    under the τ held over the period that just ended (the harness's now: MuJoCo's ``qacc``
+    after ``mj_forward`` at the sample, :math:`H(q_k)\\ddot q + h = \\tau_{k-1}`; τ = 0 before
+    the first sample). ``disturbance``: a constant external generalised force (F, M),
+    unmodelled.
 
     Returns:
         dict of arrays ``t, q, qd, qdd, x, tau`` on the grid ``k dt`` (tau, qdd at the samples).
@@ -299,14 +304,18 @@ def rk4_closed_loop(ctrl: Controller, ref: Reference, t_end: float, dt: float,
     x = ctrl.initial_state(q0, qd0, *ref(0.0)[:2]) if x0 is None else np.array(x0, dtype=float)
 
     last = [np.zeros(n)]  # acceleration of the previous sample (delayed_acc)
+    held = [np.zeros(n)]  # the input held over the period before the sample (held_acc)
 
     def control(t, q, qd, xc):
         rq, rqd, rqdd = ref(t)
         tau, _ = ctrl.law(t, q, qd, np.zeros(n), rq, rqd, rqdd, xc)
         qdd = forward_dynamics(q, qd, tau, theta, disturbance)
-        _, xdot = ctrl.law(t, q, qd, last[0] if delayed_acc else qdd, rq, rqd, rqdd, xc)
+        seen = qdd
         if delayed_acc:
-            last[0] = qdd
+            seen, last[0] = last[0], qdd
+        elif held_acc:
+            seen, held[0] = forward_dynamics(q, qd, held[0], theta, disturbance), tau
+        _, xdot = ctrl.law(t, q, qd, seen, rq, rqd, rqdd, xc)
         return tau, qdd, xdot
 
     def f_cont(t, z):
@@ -321,8 +330,10 @@ def rk4_closed_loop(ctrl: Controller, ref: Reference, t_end: float, dt: float,
         k4 = f(t + dt, z + dt * k3)
         return z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
-    if delayed_acc and not sampled:
-        raise ValueError("delayed_acc needs sampled=True")
+    if (delayed_acc or held_acc) and not sampled:
+        raise ValueError("delayed_acc and held_acc need sampled=True")
+    if delayed_acc and held_acc:
+        raise ValueError("delayed_acc or held_acc, not both")
     N = round(t_end / dt)
     out = {k: [] for k in ("t", "q", "qd", "qdd", "x", "tau")}
     z = np.concatenate([q0, qd0, x]).astype(float)
