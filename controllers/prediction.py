@@ -16,10 +16,12 @@ filtered data. Slotine and Li (1989) write the same filtered signal without :mat
 integrating :math:`w_f * (H\\ddot q)` by parts, which needs :math:`\\dot H\\dot q`; the
 controller models here (:class:`~dynamics.model.RegressorModel`) give :math:`Y` and
 :math:`H` but no :math:`\\dot H`, so this realisation reads the measured acceleration instead
-(docs/laws.md). With the acceleration of the previous control period (MuJoCo's ``qacc``) or
-an unmodelled plant, :math:`W\\theta - \\tau_f` is not zero: the departure is the prediction
-error's bias. :math:`\\tau` is the commanded input; a plant that saturates it breaks the
-equality too.
+(docs/laws.md). The harness's q̈ at sample k (MuJoCo's ``qacc`` after ``mj_forward`` at the
+sample) is the one the input of the period that just ended produced, so the filter pairs it
+with :math:`\\tau_k` although it belongs to :math:`\\tau_{k-1}`: with that
+:math:`O(\\tau_k - \\tau_{k-1})` mismatch, or an unmodelled plant, :math:`W\\theta - \\tau_f`
+is not zero, and the departure is the prediction error's bias. :math:`\\tau` is the commanded
+input; a plant that saturates it breaks the equality too.
 
 The filter state is :math:`n p + n` numbers after the estimates: :math:`W` row by row, then
 :math:`\\tau_f`.

@@ -19,10 +19,15 @@ never exceeds the error itself, whatever :math:`\\sigma_i`; truncation bounds th
 ``svd_atol`` (default 0) of :class:`SVDTuning`. The singular values carry the units of the columns of
 :math:`\\Xi` (N, N m per unit of each parameter), so both thresholds depend on the parameter
 units. An absolute floor matters when :math:`b` is inconsistent with :math:`\\Xi` near rest
-(:math:`\\sigma_{\\max} \\to 0`), e.g. with the acceleration of the previous control period
-(MuJoCo's ``qacc`` after ``mj_step``): on the RT-robot's §3.2 run at 1 kHz the estimates wander
-by up to 100 % with :math:`\\epsilon_{\\mathrm{abs}} = 0` and stay within 4 % with
-:math:`\\epsilon_{\\mathrm{abs}} = 3` (tests/test_controllers_tar.py). The pseudo-inverse is
+(:math:`\\sigma_{\\max} \\to 0`). A sampled loop always has such an inconsistency: the q̈ it
+can measure at sample k (the harness's, MuJoCo's ``qacc`` after ``mj_forward`` at the sample)
+is the one the input held over the period that just ended produced,
+:math:`H\\ddot q + h = \\tau_{k-1}`, while :math:`b` is formed with the law's quantities at
+sample k, so it is off by :math:`O(\\tau_k - \\tau_{k-1})`, one control period's change of the
+input. On the RT-robot's §3.2 run at 1 kHz the estimates then wander by up to 100 % (63–102 %
+after 2 s) with :math:`\\epsilon_{\\mathrm{abs}} = 0` and stay within 4.2 % with
+:math:`\\epsilon_{\\mathrm{abs}} = 3` (tests/test_controllers_tar.py); with the q̈ of the
+new input :math:`\\tau_k`, which no sampled loop measures, 2 % with either. The pseudo-inverse is
 ``scipy.linalg.pinv`` with this level as its absolute tolerance (:func:`pinv_step`).
 """
 

@@ -289,9 +289,10 @@ class RTRobot(Robot):
 # plant is integrated by MuJoCo's RK4 at 1 ms: the scene file's semi-implicit Euler at 1 ms
 # moves the late errors by up to 3× (Kelly's φ after 1 s: 0.487 mrad against 0.134 converged),
 # RK4 at 1 ms is converged on rt-equivalent (< 1e-6 on halving; docs/convergence.md).
-# SVD tunings: the measured q̈ is one physics step old, and near the rests of the path (t = 1,
-# 2, 3 s) σ_max(Ξ) ~ 1e-3 amplifies that lag; singular values below 3 are not inverted
-# (measured: estimates then stay within 4 %; see controllers/svd.py).
+# SVD tunings: the measured q̈ (MuJoCo's at the sample) is the one the input of the period that
+# just ended produced, so the rule's b is off by one period's change of τ; near the rests of the
+# path (t = 1, 2, 3 s) σ_max(Ξ) ~ 1e-3 amplifies that; singular values below 3 are not inverted
+# (measured: estimates then stay within 4.2 %, 63–102 % without; see controllers/svd.py).
 _RT = {"robot": "rt_robot", "trajectory": "rt_pick_place", "duration": 3.0,
        "control_period": 0.001, "integrator": "rk4", "svd_atol": 3.0}
 sc, sw = ScenarioDecl.of, SweepDecl.of
@@ -367,8 +368,9 @@ DECLARATIONS: tuple[Declaration, ...] = (
     sw("T11-disturbance-adapt", "rt-disturbance", "disturbance", ((0.0, 0.0), (20.0, 10.0)),
        ("kelly", "slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
        adapt=True),
-    # T1, T7's explanation: the SVD rule follows the measured q̈, one physics step old;
-    # the same runs with control and physics step both 0.1 ms, the lag ten times shorter.
+    # T1, T7's explanation: the same runs with control and physics step both 0.1 ms, ten times
+    # less change of τ per period between the q̈ the rule reads and the law's τ (the suspect
+    # was once the q̈ of the last physics step; the harness now reads it at the sample).
     sw("T1-fine-step", "rt-equivalent", "control_period", (1e-4,),
        ("slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
        theta0_fraction=0.5, physics_dt=1e-4),
