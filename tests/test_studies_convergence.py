@@ -64,7 +64,8 @@ CASES = [
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
         strict=True, reason=NOT_CONVERGED + ": implicitfast 1 ms; also under the ensemble rule "
         "(hf_theta −31 %, θ̂ drift ×0.85 … ×22 at a 1-nm ensemble's spread)")),
-    # Tar's SVD laws at their declared RK4 1/16 ms (measured: 0.58 % on halving)
+    # Tar's SVD laws at the chapter's RK4 1 ms, q̈ read at the sample (measured: 1e-9 on
+    # halving; with the one-step-old q̈ it took RK4 at 1/16 ms for 0.58 %)
     pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar"),
     pytest.param("puma-nominal", "kelly", {}, id="arms"),
 ]
@@ -73,7 +74,7 @@ CASES = [
 @pytest.mark.parametrize(("scenario", "controller", "extra"), CASES)
 def test_declared_physics_is_converged(run_scenario, scenario, controller, extra) -> None:
     """The scenario's own integrator and step against half the step: every claim metric moves
-    by less than 1 % (measured: rt-equivalent 2e-9, puma-nominal 1e-7)."""
+    by less than 1 % (measured: rt-equivalent 2e-9, puma-nominal 1e-7, tar 1e-9)."""
     from bench.evaluation.metrics import compute
     from bench.experiments.scenarios import get_scenario
 
