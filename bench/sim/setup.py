@@ -9,7 +9,7 @@ them but the plant's and the observer's state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from bench.sim.plant import Plant
@@ -24,8 +24,10 @@ class LoopSetup:
     Attributes:
         plant: the plant (its model and coordinate maps).
         sensing: encoders + observer, or ``None`` for ideal sensing (true state).
-        acceleration: the q̈ a law gets: ``"engine"`` (MuJoCo's, one physics step old),
-            ``"observer"`` (the observer's estimate) or ``"none"``.
+        acceleration: the q̈ a law gets: ``"engine"`` (MuJoCo's at the sample: the state of
+            sample k under the input held over the period that just ended, by ``mj_forward``,
+            :meth:`bench.sim.plant.Plant.sample`), ``"observer"`` (the observer's estimate)
+            or ``"none"``.
         reference: desired ``(q, q̇, q̈)`` on the grid ``t`` (``n_samples + a`` rows, or one
             more for an observation after the last sample).
         t: the sample times :math:`k T_s` of those rows [s].
@@ -38,6 +40,8 @@ class LoopSetup:
         theta_true: the plant's true θ (for the record).
         report_reference: desired report coordinates on the recorded grid (T × k).
         config: the run's configuration (for the record).
+        q0_offset: the plant's initial position minus the reference's start (controller
+            coordinates), or ``None`` (the plant starts on the reference).
     """
 
     plant: Plant
@@ -54,6 +58,7 @@ class LoopSetup:
     theta_true: Array
     report_reference: Any
     config: dict[str, Any]
+    q0_offset: Array | None = field(default=None, kw_only=True)
 
     @property
     def ahead(self) -> int:

@@ -29,12 +29,11 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import get_scenario
-from bench.studies.registry import Job, Runner, study
+from bench.studies.registry import Job, Runner
 
 #: converged: every metric changes by less than this share on the next refinement
 TOL = 0.01
@@ -44,6 +43,13 @@ STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
 INTEGRATORS = ("euler", "implicitfast", "rk4")
 #: every (integrator, physics_dt) of the study, coarsest first per integrator
 LADDER = tuple((i, dt) for i in INTEGRATORS for dt in STEPS)
+
+
+def steps(integrator: str) -> tuple[float, ...]:
+    """The ladder's physics steps of one integrator, coarsest first."""
+    return tuple(dt for i, dt in LADDER if i == integrator)
+
+
 #: MuJoCo's force evaluations per physics step (RK4: four stages)
 STAGES = {"euler": 1, "implicitfast": 1, "implicit": 1, "rk4": 4}
 
@@ -181,7 +187,7 @@ def evaluate(chapter: str, rows: Mapping[tuple[str, float], Sequence[Mapping[str
     """
     settings = []
     for integ in INTEGRATORS:
-        for dt, fine_dt in itertools.pairwise(STEPS):
+        for dt, fine_dt in itertools.pairwise(steps(integ)):
             coarse, fine = rows[(integ, dt)], rows[(integ, fine_dt)]
             worst, where_ = 0.0, ""
             fam = dict.fromkeys(FLOORS, 0.0)
@@ -234,16 +240,3 @@ def convergence(chapter: str, runner: Runner) -> dict[str, Any]:
     res["table"] = _table(chapter, res)
     res["runs"] = [j.run_id for integ, dt in LADDER for j in _jobs(chapter, integ, dt)]
     return res
-
-
-def _register(chapter: str) -> None:
-    @study(f"N{chapter}-convergence", chapter)
-    def _study(folder: Path, runner: Runner) -> dict[str, Any]:
-        return convergence(chapter, runner)
-
-    _study.__doc__ = f"Numerical convergence of chapter {chapter}'s physics."
-
-
-for _ch in CHAPTERS:
-    _register(_ch)
-del _ch
