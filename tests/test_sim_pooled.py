@@ -24,6 +24,8 @@ from bench.sim.pooled import PooledLanes, pooled_lanes
 from tests.test_sim_batch import KALMAN, _assert_same, _cfg
 
 THREADS = [1, 2]
+#: the scene file's integrator, for the RT motor's runs to take the pooled path
+EULER = {"integrator": "euler"}
 
 
 @pytest.fixture
@@ -59,8 +61,10 @@ def _check(scenario: str, controller: str, overs: list[dict[str, Any]],
     ("rt-equivalent", "kelly", [{"duration": 0.3, **KALMAN, "theta0_fraction": f}
                                 for f in (0.6, 1.0)]),
     # friction columns; a constant disturbance (qfrc_applied, part of the state row) in one
-    ("rt-motor-friction", "kelly", [{"duration": 0.3},
-                                    {"duration": 0.3, "rt_robot.disturbance": [5.0, 2.0]}]),
+    # (semi-implicit Euler: under RK4 the DC motor's corrected current keeps the MjData loop)
+    ("rt-motor-friction", "kelly", [{"duration": 0.3, **EULER},
+                                    {"duration": 0.3, **EULER,
+                                     "rt_robot.disturbance": [5.0, 2.0]}]),
     # encoder noise; episodes of different lengths (the running rows shrink)
     ("rt-equivalent", "kelly", [{"duration": d, **KALMAN, "encoder.noise": 1e-4, "seed": s}
                                 for s, d in ((1, 0.3), (2, 0.2), (3, 0.25))]),
@@ -77,8 +81,8 @@ def test_pooled_batch_equals_single_runs(scenario, controller, overs, threads, p
 def test_perturbed_models_run_on_their_own_models(threads, pools):
     """Masses, friction and damping scaled per episode: one compiled model each, stepped
     by the batch on those models (never on a copy of the first)."""
-    overs = [{"duration": 0.3}, {"duration": 0.3, "plant.mass": 1.3},
-             {"duration": 0.3, "plant.friction": 0.5, "plant.damping": 2.0}]
+    overs = [{"duration": 0.3, **EULER}, {"duration": 0.3, **EULER, "plant.mass": 1.3},
+             {"duration": 0.3, **EULER, "plant.friction": 0.5, "plant.damping": 2.0}]
     _check("rt-motor-friction", "slotine_li", overs, threads)
     (lanes,) = pools
     assert len({id(m) for m in lanes.models}) == 3
