@@ -710,7 +710,7 @@ def test_load_claims_from_a_file(tmp_path):
                     'readings = [{ name = "only", why = "w" }]\n\n'
                     '[[claim]]\nid = "C1"\nsource = "s §1"\nwording = "w"\n\n[[claim.checks]]\n'
                     'text = "t"\nphrase = "V9"\nkind = "value"\nrun = { sweep = "B2-theta0", value = 1.0, '
-                    'controller = "kelly" }\nmetric = "rms_error"\ncoord = "rss"\nop = "<"\n'
+                    'controller = "kelly" }\nmetric = "rms_error"\ncoord = "each"\nop = "<"\n'
                     'lo = 1.0\n')
     (table,) = C.load_claims(good)
     assert table["checks"][0]["run"]["sweep"] == "B2-theta0"
@@ -749,7 +749,7 @@ def test_load_checks_the_file_rules(tmp_path, change, message):
             '[[claim]]\nid = "C1"\nsource = "s §1"\nwording = "w"\n\n[[claim.checks]]\n'
             'text = "t (rt-motor__kelly: the text may name a run)"\nphrase = "V9"\nkind = "value"\n'
             'run = { scenario = "rt-equivalent", controller = "kelly" }\nmetric = "rms_error"\n'
-            'coord = "rss"\nop = "<"\nlo = 1.0\n')
+            'coord = "each"\nop = "<"\nlo = 1.0\n')
     f.write_text(good)
     assert [c["id"] for c in C.load_claims(f)] == ["C1"]
     text = good.replace(*change)
@@ -1061,7 +1061,7 @@ def test_load_requires_a_phrase_per_check(tmp_path):
                     'readings = [{ name = "only", why = "w" }]\n\n'
                  '[[claim]]\nid = "C1"\nsource = "s §1"\nwording = "w"\n\n[[claim.checks]]\n'
                  'text = "t"\nkind = "value"\nrun = { scenario = "rt-equivalent", controller = '
-                 '"kelly" }\nmetric = "rms_error"\ncoord = "rss"\nop = "<"\nlo = 1.0\n')
+                 '"kelly" }\nmetric = "rms_error"\ncoord = "each"\nop = "<"\nlo = 1.0\n')
     with pytest.raises(ConfigError, match="field 'phrase': missing"):
         C.load_claims(f)
     f.write_text(f.read_text().replace('text = "t"', 'text = "t"\nphrase = "V9"')

@@ -27,6 +27,9 @@ the statements no run measures yet, each with its reason (:func:`load_table`).
 family of reasonable readings (a load-time rule); every check is evaluated under each reading
 that concerns it, and each claim's verdict under each reading says whether it is robust to
 reading or reading-dependent. A failing check whose ratio points the other way is a reversal.
+No check adds metres to radians (:mod:`bench.evaluation.coordinates`, at load): where a
+check's coordinates have different units it reads them with ``coord = "each"``, each
+coordinate one reading (the first as written).
 
 **Explanations** (:mod:`bench.evaluation.evidence`): an explanation that blames the model or
 the set-up names its experiments (a check measured again on a sweep's runs); the claim's
@@ -51,6 +54,12 @@ from pathlib import Path
 from typing import Any
 
 from bench.errors import ConfigError
+from bench.evaluation.coordinates import (
+    as_written,
+    check_units,
+    coordinate_readings,
+    written_coordinate,
+)
 from bench.evaluation.evidence import check_evidence_table, format_experiment, judge
 from bench.evaluation.kinds.fields import is_number, nonempty
 from bench.evaluation.kinds.registry import KINDS, Check, Missing, NotRun, Where
@@ -265,6 +274,7 @@ def load_table(path: Path = CLAIMS_FILE) -> dict[str, Any]:
     validate_unchecked(data.get("unchecked", []), path.name)
     check_table_rules(data["claim"], data.get("unchecked", []), path.name)
     check_readings(data["claim"], vocab, validate_check, path.name)
+    check_units(data["claim"], vocab, path.name)
     check_evidence_table(data["claim"], validate_check, path.name)
     rev = validate_reversal(data.get("reversal"), path.name)
     return {"vocabulary": vocab, "claim": data["claim"], "unchecked": data.get("unchecked", []),
@@ -278,8 +288,10 @@ def load_claims(path: Path = CLAIMS_FILE) -> list[dict[str, Any]]:
 
 
 def measure(ch: Check, index: dict[str, Any], studies: Mapping[str, Any]) -> dict[str, Any]:
-    """One check measured: ``{value, holds[, missing][, not_run]}`` (holds None: not measured)."""
+    """One check measured: ``{value, holds[, missing][, not_run]}`` (holds None: not measured;
+    a ``coord = "each"`` check as written, on its first coordinate)."""
     out: dict[str, Any] = {}
+    ch = as_written(ch)
     try:
         v = float(KINDS[ch["kind"]].measure(ch, index, studies))
     except Missing as exc:
@@ -318,6 +330,10 @@ def evaluate_claims(
             if "phrase" in ch and ch["phrase"] in tb["vocabulary"]:
                 c["readings"] = under_readings(ch, tb["vocabulary"],
                                                lambda rc: measure(rc, index, studies))
+            if (on := written_coordinate(ch)) is not None:  # each coordinate one reading
+                c["coordinate"] = on
+                c["readings"] = [*c.get("readings", []), *coordinate_readings(
+                    ch, lambda rc: measure(rc, index, studies))]
             c["reading_label"] = check_label(c)
             checks.append(c)
         v = verdict([c["holds"] for c in checks], any(c.get("not_run") for c in checks))

@@ -145,6 +145,17 @@ def _record(req: Request, run: Mapping[str, Any], parts: Mapping[str, tuple[Para
     return out
 
 
+def resolve_robot(layers: Sequence[Layer], controller: str | None) -> RobotSpec:
+    """Only the robot of the run :func:`resolve` would give (its step 4: the robot's and the
+    plant's parameters, the robot built), without its laws or sensing: what a plant's
+    coordinates and their units depend on (``bench/evaluation/coordinates.py``).
+
+    Raises:
+        ConfigError: the robot's keys cannot be built.
+    """
+    return _robot(merge(layers, controller))
+
+
 def resolve(layers: Sequence[Layer], controller: str | None) -> RunSpec:
     """Resolve configuration layers into the specification of one run (see the module
     docstring).

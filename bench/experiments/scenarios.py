@@ -17,9 +17,9 @@ from typing import Any
 
 from bench.errors import ConfigError, UnknownNameError
 from bench.experiments.config import RUN
-from bench.experiments.resolve import resolve
+from bench.experiments.resolve import resolve, resolve_robot
 from bench.experiments.runid import RunId
-from bench.experiments.spec import RunSpec
+from bench.experiments.spec import RobotSpec, RunSpec
 from bench.robots.base import ChapterNote, ScenarioDecl, SweepDecl, needs_extra
 
 
@@ -65,6 +65,16 @@ class Scenario:
         run-level keys for one controller (e.g. ω0) are then left out: a run of one
         controller is resolved for that controller.
         """
+        return resolve(self.layers(overrides, controller), controller)
+
+    def robot(self, overrides: dict[str, Any] | None = None,
+              controller: str | None = None) -> RobotSpec:
+        """The robot of :meth:`effective`'s run, without resolving its laws or sensing."""
+        return resolve_robot(self.layers(overrides, controller), controller)
+
+    def layers(self, overrides: dict[str, Any] | None = None,
+               controller: str | None = None) -> list[tuple[dict[str, Any], bool]]:
+        """The configuration layers of a run (:meth:`effective`), lowest first."""
         layers: list[tuple[dict[str, Any], bool]] = [(self.config, False)]
         for c, keys in self.by_controller.items():
             if controller == c:
@@ -72,7 +82,7 @@ class Scenario:
             elif controller is None:
                 layers.append(({f"{c}.{k}": v for k, v in keys.items() if k not in RUN}, False))
         layers.append((overrides or {}, True))
-        return resolve(layers, controller)
+        return layers
 
 
 @dataclass(frozen=True)

@@ -50,16 +50,22 @@ def metric(v: Any, w: Where, f: str) -> None:
 
 
 def coord(v: Any, w: Where, f: str) -> None:
-    """A coordinate index, ``"rss"`` or ``"max"``."""
-    if v not in ("rss", "max") and not is_index(v):
-        raise w.error(f, f"expected a coordinate index (0, 1, ...), \"rss\" or \"max\", got {v!r}")
+    """A coordinate index, ``"rss"``, ``"max"`` or ``"each"`` (every coordinate, one reading
+    each: :mod:`bench.evaluation.coordinates`, which also refuses ``rss`` and ``max`` over
+    coordinates of different units at load)."""
+    if v not in ("rss", "max", "each") and not is_index(v):
+        raise w.error(f, f"expected a coordinate index (0, 1, ...), \"rss\", \"max\" or "
+                      f"\"each\", got {v!r}")
 
 
 def coords(v: Any, w: Where, f: str) -> None:
-    """Two coordinates ``[numerator, denominator]``."""
+    """Two coordinates ``[numerator, denominator]`` (an index, ``"rss"`` or ``"max"``)."""
     if not isinstance(v, list) or len(v) != 2:
         raise w.error(f, f"expected two coordinates [numerator, denominator], got {v!r}")
     for x in v:
+        if x == "each":
+            raise w.error(f, "\"each\" reads one coordinate at a time; a ratio of ratios "
+                          "names its two coordinates")
         coord(x, w, f)
 
 
