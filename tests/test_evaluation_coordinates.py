@@ -121,12 +121,12 @@ def test_each_reads_the_first_coordinate_as_written_and_the_others_as_readings()
     (cl,) = C.evaluate_claims(_rows([1e-3, 3e-3], [2e-3, 2e-3]), {}, [_claim(_check())], tb)
     c = cl["checks"][0]
     assert c["coordinate"] == "r [m]" and c["value"] == pytest.approx(0.5) and c["holds"]
-    on_phi = next(o for o in c["readings"] if o["reading"] == "on phi [rad]")
+    on_phi = next(o for o in c["readings"] if o["reading"] == "on phi")
     assert on_phi["value"] == pytest.approx(1.5) and on_phi["holds"] is False
     assert (on_phi["op"], on_phi["lo"]) == ("<", 0.95)
     assert cl["verdict"] == "reproduced"
     assert cl["reading"]["label"] == DEPENDENT
-    assert cl["reading"]["verdicts"]["on phi [rad]"] == "not reproduced"
+    assert cl["reading"]["verdicts"]["on phi"] == "not reproduced"
     # the sum it replaces, √(1² + 3²)/√(2² + 2²) = √(10/8) ≈ 1.12, would have failed the
     # check outright, with nothing to say that r holds (in mm and degrees: 0.51, it holds)
     assert math.hypot(1e-3, 3e-3) / math.hypot(2e-3, 2e-3) == pytest.approx(math.sqrt(10 / 8))
@@ -141,7 +141,21 @@ def test_each_is_robust_when_the_coordinates_agree_and_reads_them_together():
     (cl,) = C.evaluate_claims(rows, {}, [_claim(_check(), _check())], tb)
     assert [c["holds"] for c in cl["checks"]] == [True, True]
     assert cl["reading"]["label"] == ROBUST
-    assert cl["reading"]["verdicts"]["on phi [rad]"] == "reproduced"
+    assert cl["reading"]["verdicts"]["on phi"] == "reproduced"
     phi = [o["value"] for c in cl["checks"] for o in c["readings"]
-           if o["reading"] == "on phi [rad]"]
+           if o["reading"] == "on phi"]
     assert phi == pytest.approx([0.25, 0.25])
+
+
+def test_the_phrases_readings_apply_on_every_coordinate():
+    """V2's "after convergence" reading (rms_error → rms_error_after_1s) on φ as well as on r:
+    r 1/2 (written), φ 3/2; after 1 s r 4/2, φ 1/2."""
+    tb = C.load_table()
+    rows = _rows([1e-3, 3e-3], [2e-3, 2e-3])
+    rows[0]["rms_error_after_1s"], rows[1]["rms_error_after_1s"] = [4e-3, 1e-3], [2e-3, 2e-3]
+    (cl,) = C.evaluate_claims(rows, {}, [_claim(_check())], tb)
+    got = {o["reading"]: o["value"] for o in cl["checks"][0]["readings"]}
+    assert got["V2/after convergence"] == pytest.approx(2.0)
+    assert got["on phi"] == pytest.approx(1.5)
+    assert got["V2/after convergence on phi"] == pytest.approx(0.5)
+    assert cl["reading"]["verdicts"]["V2/after convergence on phi"] == "reproduced"

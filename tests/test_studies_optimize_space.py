@@ -50,3 +50,28 @@ def test_problem_is_validated() -> None:
         Problem("rt-motor", "kelly", seed=-1)
     with pytest.raises(ConfigError, match="J_e is undefined"):
         search_space(Problem("rt-motor", "kelly", extra={"duration": 1.5}))
+
+
+def test_a_per_coordinate_objective_is_the_geometric_mean() -> None:
+    """(∏ m_j)^(1/n), J_e as it is; the ranking of trials does not change with the units of a
+    coordinate, where a root sum of squares' does (a closed-form counterexample)."""
+
+    from bench.studies.optimize_space import geometric_mean, objective
+
+    assert objective({"rms_error": [2e-3, 8e-3]}, "rms_error") == pytest.approx(4e-3)
+    assert objective({"rms_error": [1.0, 0.0, 5.0]}, "rms_error") == 0.0
+    assert objective({"rms_error": [1e-3, None]}, "rms_error") is None
+    assert objective({"J_e": 0.25}, "J_e") == 0.25  # the source's sum, not recombined
+    with pytest.raises(ValueError, match="non-negative"):
+        geometric_mean([1.0, -1.0])
+    # two trials' (r [m], φ [rad]) errors; in mm and degrees they are (1e3 r, φ·180/π)
+    a, b = [1e-3, 4e-3], [3e-3, 1e-3]
+    scale = [1e3, 180 / math.pi]
+    rescaled = [[x * c for x, c in zip(t, scale, strict=True)] for t in (a, b)]
+    g = [objective({"m": t}, "m") for t in (a, b)]
+    g2 = [objective({"m": t}, "m") for t in rescaled]
+    assert (g[0] < g[1]) == (g2[0] < g2[1])  # 2.00e-3 < 1.73e-3 is false in both units
+    assert g2[0] / g[0] == pytest.approx(g2[1] / g[1])  # the same constant factor
+    rss = [math.hypot(*t) for t in (a, b)]
+    rss2 = [math.hypot(*t) for t in rescaled]
+    assert (rss[0] < rss[1]) != (rss2[0] < rss2[1])  # the sum's optimum moves with the units

@@ -179,7 +179,11 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     t.add_argument("--seed", type=int, metavar="S",
                    help=f"--optimize: sampler seed (default: {DEFAULT_SEED})")
     t.add_argument("--metric", metavar="NAME",
-                   help=f"--optimize: the metric minimised (default: {DEFAULT_METRIC})")
+                   help=f"--optimize: the metric minimised (default: {DEFAULT_METRIC} = Σ eᵀe "
+                        "over the samples at t ≥ 2 s, the source's definition (App. G): "
+                        "m² + rad² on the RT robot; a per-coordinate metric, e.g. rms_error, "
+                        "is scored by its geometric mean over the coordinates, whose optimum "
+                        "does not depend on their units)")
     t.add_argument("--json", action="store_true", help="print the result as one JSON object")
     jobs(t)
     quiet(t)

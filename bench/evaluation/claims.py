@@ -68,6 +68,7 @@ from bench.evaluation.readings import (
     check_label,
     check_readings,
     claim_readings,
+    family,
     parts,
     reversal,
     under_readings,
@@ -333,7 +334,9 @@ def evaluate_claims(
             if (on := written_coordinate(ch)) is not None:  # each coordinate one reading
                 c["coordinate"] = on
                 c["readings"] = [*c.get("readings", []), *coordinate_readings(
-                    ch, lambda rc: measure(rc, index, studies))]
+                    ch, lambda rc: measure(rc, index, studies),
+                    family(tb["vocabulary"], ch) if ch.get("phrase") in tb["vocabulary"]
+                    else [])]
             c["reading_label"] = check_label(c)
             checks.append(c)
         v = verdict([c["holds"] for c in checks], any(c.get("not_run") for c in checks))

@@ -17,7 +17,8 @@ an experiment's variant check) whose runs' coordinates do not all have one unit 
 ``report_units``, ``bench/robots/*``) may not write ``rss`` or ``max``; it writes
 ``coord = "each"``. Such a check is read on each coordinate, each coordinate one reading of
 the same phrase: the first coordinate (the report's order) is the reading as written (the
-mechanism needs one), every other coordinate a reading named ``on <name> [<unit>]``
+mechanism needs one), every other coordinate a reading named ``on <name>``, and each
+reading of the check's phrase on it too, ``<reading> on <name>``
 (:func:`coordinate_readings`). A claim's checks read on the same coordinate form one
 reading of the claim, so the claim is *robust to reading* when its verdict is the same on
 every coordinate and *reading-dependent* when it is not (``docs/readings.md``).
@@ -209,14 +210,26 @@ def written_coordinate(ch: Check) -> str | None:
     return f"{cs[0][0][0]} [{cs[0][1][0]}]"
 
 
-def coordinate_readings(ch: Check, measure: Callable[[Check], dict[str, Any]]
-                        ) -> list[dict[str, Any]]:
+def coordinate_readings(ch: Check, measure: Callable[[Check], dict[str, Any]],
+                        family: list[Mapping[str, Any]] = ()) -> list[dict[str, Any]]:
     """The outcomes of a ``coord = "each"`` check on its other coordinates, one reading each,
-    ``{reading: "on phi [rad]", value, holds[, missing], op, lo[, hi]}`` (the rule is the
-    check's; ``measure(check) -> {value, holds[, missing]}``); ``[]`` for another check."""
+    ``{reading: "on phi", value, holds[, missing], op, lo[, hi]}`` (named by the coordinate
+    alone, so that the checks of a claim read on φ form one reading of it; the rule is the
+    check's; ``measure(check) -> {value, holds[, missing]}``), then each reading of its
+    phrase (``family``: :func:`bench.evaluation.readings.family`) on each of them too,
+    ``"V1/after convergence on phi"`` (the phrase's readings apply to every
+    coordinate, not only to the first); ``[]`` for another check."""
+    from bench.evaluation.readings import read
+
     if ch.get("coord") != EACH or not (cs := check_coords(ch)):
         return []
-    names, units = cs[0]
-    rule = {"op": ch["op"], "lo": ch["lo"], **({"hi": ch["hi"]} if ch["op"] == "between" else {})}
-    return [{"reading": f"on {n} [{u}]", **measure({**ch, "coord": j}), **rule}
-            for j, (n, u) in enumerate(zip(names, units, strict=True)) if j > 0]
+    names, out = cs[0][0], []
+    for j, n in enumerate(names):
+        if j == 0:
+            continue
+        on = {**ch, "coord": j}
+        for name, rc in [("", on), *((f"{r['name']} ", read(r, on)) for r in family
+                                     if "missing" not in r)]:
+            out.append({"reading": f"{name}on {n}", **measure(rc), "op": rc["op"],
+                        "lo": rc["lo"], **({"hi": rc["hi"]} if rc["op"] == "between" else {})})
+    return out

@@ -43,7 +43,7 @@ import numpy as np
 
 from bench.errors import ResultsError
 from bench.studies.optimize_db import check_database, check_values
-from bench.studies.optimize_space import Gain, Problem, objective, search_space
+from bench.studies.optimize_space import COMBINE, Gain, Problem, objective, search_space
 from bench.studies.registry import Job, Runner
 
 if TYPE_CHECKING:
@@ -70,7 +70,10 @@ def fingerprint(problem: Problem, gains: list[Gain]) -> str:
     blob = json.dumps({"code": code_version(), "metrics": metrics_version(),
                        "libraries": library_versions(), "optuna": optuna.__version__,
                        "space": [[g.key, g.printed, g.lo, g.hi, g.log] for g in gains],
-                       "startup": N_STARTUP, "extra": problem.extra}, sort_keys=True, default=str)
+                       "startup": N_STARTUP, "extra": problem.extra,
+                       # a per-coordinate objective's rule (J_e is the source's sum, unchanged)
+                       **({} if problem.metric == "J_e" else {"combine": COMBINE})},
+                      sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

@@ -7,7 +7,20 @@ Objective: the error metric of the run (:data:`OBJECTIVES`), by default
 
     J_e = \\sum_{t_i \\ge 2\\,s} e_i^T e_i \\quad \\text{(App. G)}
 
-and a per-coordinate one as its root-sum-square :math:`\\sqrt{\\sum_j m_j^2}`.
+the source's own criterion (WFW 91.044 App. G defines it as this sum over the samples, so it
+is kept as the source writes it: m² + rad² on the RT robot, m² on the XY table). A
+per-coordinate metric :math:`m_j` (an RMS error per coordinate, in m or rad) is scored by
+its geometric mean
+
+.. math::
+
+    G = \\Big(\\prod_{j=1}^{n} m_j\\Big)^{1/n} = \\exp\\Big(\\frac{1}{n}\\sum_j \\ln m_j\\Big),
+
+never by a root sum of squares, which would add m² to rad²: writing coordinate j in another
+unit, :math:`m_j \\to c_j m_j`, multiplies G by the constant :math:`(\\prod_j c_j)^{1/n}`, so
+the ranking of the trials, and the gains chosen, are the same whatever the units (the root
+sum of squares' optimum moves toward the coordinate written with the larger numbers). A
+coordinate at 0 gives G = 0.
 
 Search space: one factor per gain, ``gain = printed × f``, the same ``f`` for every axis (or
 parameter), log-uniform over the declared factor range (clipped to the gain's value range):
@@ -33,7 +46,7 @@ from bench.errors import ConfigError, OutOfRangeError, UnknownNameError
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import get_scenario
 
-#: the metrics a study may minimise (per-coordinate ones as their root-sum-square)
+#: the metrics a study may minimise (per-coordinate ones as their geometric mean)
 OBJECTIVES = ("J_e", "rms_error", "rms_error_after_1s", "rms_error_after_0p5s",
               "rms_error_first_0p5s", "max_error")
 #: the largest budget accepted
@@ -158,9 +171,25 @@ def search_space(problem: Problem) -> tuple[list[Gain], dict[str, Any]]:
     return gains, fixed
 
 
+#: how a per-coordinate metric is scored (a stored study scored otherwise is started anew)
+COMBINE = "geometric mean over the coordinates"
+
+
+def geometric_mean(values: list[float]) -> float:
+    """:math:`(\\prod_j m_j)^{1/n}` of non-negative values (0 if one is 0; the module
+    docstring: the same ranking whatever the coordinates' units)."""
+    if any(x < 0 for x in values):
+        raise ValueError(f"a geometric mean of non-negative values, got {values}")
+    if not values or min(values) == 0.0:
+        return 0.0 if values else math.nan
+    return math.exp(math.fsum(math.log(x) for x in values) / len(values))
+
+
 def objective(row: dict[str, Any], metric: str) -> float | None:
-    """The metric of a metrics row (a list: root-sum-square); None if it does not exist."""
+    """The metric of a metrics row (a per-coordinate list: its geometric mean,
+    :func:`geometric_mean`); None if it does not exist or is not finite."""
     v = row.get(metric)
     if isinstance(v, list):
-        v = None if any(x is None for x in v) else math.sqrt(sum(x * x for x in v))
+        v = None if not v or any(x is None for x in v) else geometric_mean(
+            [float(x) for x in v])
     return None if v is None or not math.isfinite(v) else float(v)
