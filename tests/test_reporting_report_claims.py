@@ -148,3 +148,14 @@ def test_claims_whose_runs_are_not_here_are_left_out_in_one_line():
     assert left_out_line([]) == []
     ids = [re.match(r"\[(\w+)\]", r[0]).group(1) for r in _rows(overview(shown, False))[1:]]
     assert ids == ["C1", "C3", "C4"] and summary_line(shown, False).startswith("**3 claims:**")
+
+
+def test_a_check_read_on_each_coordinate_names_its_written_coordinate():
+    from bench.reporting.report_claims import check_rows
+
+    c = {"text": "t", "phrase": "V2", "kind": "ratio", "value": 0.5, "holds": True, "op": "<",
+         "lo": 0.95, "coordinate": "r [m]",
+         "readings": [{"reading": "on phi", "value": 1.5, "holds": False, "op": "<", "lo": 0.95}]}
+    (row,) = check_rows({"checks": [c]}, None, False)
+    assert row[2].endswith(" on r [m]") and row[2].startswith("0.5")
+    assert row[5].startswith("on phi: 1.5")

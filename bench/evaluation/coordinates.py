@@ -203,11 +203,13 @@ def as_written(ch: Check) -> Check:
 
 
 def written_coordinate(ch: Check) -> str | None:
-    """``"r [m]"``: the coordinate a ``coord = "each"`` check is read on as written (None for
-    another check, or one whose robot is not installed)."""
+    """``"r [m]"``: the coordinate a ``coord = "each"`` check is read on as written, with the
+    metric's unit there (``"r"`` for a metric without one; None for another check, or one
+    whose robot is not installed)."""
     if ch.get("coord") != EACH or not (cs := check_coords(ch)):
         return None
-    return f"{cs[0][0][0]} [{cs[0][1][0]}]"
+    name, unit = cs[0][0][0], cs[0][1][0]
+    return name if unit in ("", "1") else f"{name} [{unit}]"
 
 
 def coordinate_readings(ch: Check, measure: Callable[[Check], dict[str, Any]],

@@ -203,13 +203,15 @@ def parts_line(cl: Mapping[str, Any]) -> str:
 
 def check_rows(cl: Mapping[str, Any], rob: Mapping[str, Any] | None,
                with_robustness: bool, html: bool = False) -> list[list[str]]:
-    """One row per check: quantity, phrase, value, rule, ✓/✗ (``n/a: why``; ``reversed``),
-    the other readings' outcomes, robustness."""
+    """One row per check: quantity, phrase, value (``on r [m]``: the coordinate a check read
+    on each coordinate is written on), rule, ✓/✗ (``n/a: why``; ``reversed``), the other
+    readings' outcomes, robustness."""
     by_index = {c["index"]: c for c in (rob or {}).get("checks", [])}
     rows = []
     for i, c in enumerate(cl["checks"]):
         h = c.get("holds")
-        row = [c["text"], c.get("phrase") or "", check_value_text(c), check_rule_text(c),
+        on = f" on {c['coordinate']}" if c.get("coordinate") else ""  # coord = "each"
+        row = [c["text"], c.get("phrase") or "", check_value_text(c) + on, check_rule_text(c),
                _mark(c, html), readings_text(c, html)]
         if with_robustness:
             rc = by_index.get(i)
