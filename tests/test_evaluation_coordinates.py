@@ -159,3 +159,14 @@ def test_the_phrases_readings_apply_on_every_coordinate():
     assert got["on phi"] == pytest.approx(1.5)
     assert got["V2/after convergence on phi"] == pytest.approx(0.5)
     assert cl["reading"]["verdicts"]["V2/after convergence on phi"] == "reproduced"
+
+
+def test_an_experiments_variant_check_is_held_to_the_rule():
+    ex = {"check": 1, "sweep": "B2-theta0", "text": "t", "kind": "ratio",
+          "a": {"sweep": "B2-theta0", "value": 0.0, "controller": "kelly"},
+          "b": {"sweep": "B2-theta0", "value": 1.0, "controller": "kelly"},
+          "metric": "rms_error_after_1s", "coord": "rss"}
+    cl = {"id": "C1", "checks": [], "experiments": [ex]}
+    with pytest.raises(ConfigError, match=r"claim 'C1 experiment 1', field 'coord': 'rss'"):
+        X.check_units([cl], {}, "t")
+    X.check_units([{**cl, "experiments": [{**ex, "coord": "each"}]}], {}, "t")

@@ -275,8 +275,8 @@ def load_table(path: Path = CLAIMS_FILE) -> dict[str, Any]:
     validate_unchecked(data.get("unchecked", []), path.name)
     check_table_rules(data["claim"], data.get("unchecked", []), path.name)
     check_readings(data["claim"], vocab, validate_check, path.name)
-    check_units(data["claim"], vocab, path.name)
     check_evidence_table(data["claim"], validate_check, path.name)
+    check_units(data["claim"], vocab, path.name)  # the runs' names are valid by now
     rev = validate_reversal(data.get("reversal"), path.name)
     return {"vocabulary": vocab, "claim": data["claim"], "unchecked": data.get("unchecked", []),
             "reversal": rev}

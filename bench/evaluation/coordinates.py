@@ -73,8 +73,8 @@ def _plant_of(scenario: str, sweep: str | None, point: int) -> dict[str, Any]:
     key = (rb.name, rb.variant, json.dumps(rb.params.to_config(), sort_keys=True, default=str))
     if key not in _PLANTS:
         p = rb.built.plant()
-        _PLANTS[key] = {"robot": rb.name, "coords": list(p.report_names), "units": list(p.report_units),
-                        "input_units": list(p.input_units),
+        _PLANTS[key] = {"robot": rb.name, "coords": list(p.report_names),
+                        "units": list(p.report_units), "input_units": list(p.input_units),
                         "rms_effort": [0.0] * len(p.input_units)}  # its length: the axes
     return _PLANTS[key]
 
@@ -101,7 +101,7 @@ def run_labels(table: Mapping[str, Any]) -> dict[str, Any] | None:
 
 def metric_coords(name: str, labels: Mapping[str, Any]) -> Coords:
     """The entries of a per-coordinate metric on a run and their units: ``(("r", "phi"),
-    ("m", "rad"))`` for ``rms_error`` on the RT robot, ``(("u1", "u2"), ("", ""))`` for the
+    ("m", "rad"))`` for ``rms_error`` on the RT robot, ``(("u1", "u2"), ("1", "1"))`` for the
     dimensionless ``chatter``."""
     from bench.evaluation.metric_fields import index_names, unit_of
 
