@@ -43,8 +43,11 @@ bench-mc: $(STAMP)
 	@# the leaderboard at N = 32 paired episodes per cell (docs/leaderboard.md)
 	$(BIN)/python -m bench leaderboard --episodes 32 --jobs $(JOBS) --out $(OUT)/leaderboard --quiet
 
+# the tests on $(JOBS) worker processes (pytest-xdist), one test file per worker at a time so that a
+# file's module fixtures run once; TEST_JOBS=0 runs them in this process
+TEST_JOBS ?= $(JOBS)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile
 
 # a curated few (under a minute on 2 loaded cores): the layers, the docs and the tutorial, the
 # results API, chapter 3's laws and loop, the metrics, the help; `make test` runs everything
