@@ -12,9 +12,11 @@ is updated.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from bench.errors import ConfigError
 from bench.experiments.scenarios import get_scenario
 from bench.paths import PathError
 from bench.results.cache import CachedRun, read_run, remove_run, rewrite_metrics, write_run
@@ -53,22 +55,9 @@ def _metrics(job: Job, ep: Any, versions: dict[str, str]) -> dict[str, Any]:
     return met
 
 
-def execute(job: Job, folder: str, st: dict[str, Any]) -> dict[str, Any]:
-    """Run one job (in a worker process) unless a verified cached run exists; return its
-    metrics row with ``cached`` (and ``damaged``: the reason, when a damaged run was removed
-    and recomputed; ``remetered``: True when its metrics were recomputed from the stored
-    time series).
-
-    Args:
-        job: the run.
-        folder: the results folder (its ``runs/`` exists).
-        st: the current code and libraries (:func:`stamp`).
-
-    Raises:
-        PathError: a damaged run cannot be removed.
-    """
-    import controllers  # noqa: F401
-    from bench.experiments.episode import run_episode
+def _lookup(job: Job, folder: str, st: dict[str, Any]) -> tuple[dict[str, Any] | None, Any]:
+    """The row of ``job`` from the verified cache, or ``(None, todo)``: what simulating it
+    needs (its resolved configuration, cache key and the damage found, if any)."""
     from bench.results.npz import load_episode
 
     runs = Path(folder) / "runs"
@@ -85,26 +74,120 @@ def execute(job: Job, folder: str, st: dict[str, Any]) -> dict[str, Any]:
         else:
             fresh = _metrics(job, ep, found.versions or st["versions"])
             row = rewrite_metrics(runs, job.run_id, fresh, st["metrics_version"])
-            return {**row, "cached": True, "remetered": True}
+            return {**row, "cached": True, "remetered": True}, None
     if found.status == "ok" and found.metrics is not None:
         meta = _row_meta(job)
         if any(found.metrics.get(k) != v for k, v in meta.items()):  # a declaration changed
             row = rewrite_metrics(runs, job.run_id, {**found.metrics, **meta},
                                   st["metrics_version"])
-            return {**row, "cached": True}
-        return {**found.metrics, "cached": True}
+            return {**row, "cached": True}, None
+        return {**found.metrics, "cached": True}, None
     if found.status == "damaged":
         try:
             remove_run(runs, job.run_id)
         except OSError as exc:
             raise PathError(f"{runs / job.run_id}: cached result damaged ({found.reason}) and "
                             f"cannot be removed ({exc.strerror or exc}); remove it") from None
-    ep = run_episode(cfg, job.controller)
+    return None, (cfg, h, found)
+
+
+def _store(job: Job, folder: str, st: dict[str, Any], todo: Any, ep: Any) -> dict[str, Any]:
+    """Write the simulated episode ``ep`` of ``job`` (``todo`` from :func:`_lookup`) and
+    return its row."""
+    cfg, h, found = todo
     met = _metrics(job, ep, st["versions"])
-    row = write_run(runs, job.run, ep, key=h, version=st["version"], versions=st["versions"],
-                    metrics_version=st["metrics_version"], controller=job.controller,
-                    config=cfg.record(), metrics=met)
+    row = write_run(Path(folder) / "runs", job.run, ep, key=h, version=st["version"],
+                    versions=st["versions"], metrics_version=st["metrics_version"],
+                    controller=job.controller, config=cfg.record(), metrics=met)
     out: dict[str, Any] = {**row, "cached": False}
     if found.status == "damaged":
         out["damaged"] = found.reason
     return out
+
+
+def execute(job: Job, folder: str, st: dict[str, Any]) -> dict[str, Any]:
+    """Run one job (in a worker process) unless a verified cached run exists; return its
+    metrics row with ``cached`` (and ``damaged``: the reason, when a damaged run was removed
+    and recomputed; ``remetered``: True when its metrics were recomputed from the stored
+    time series).
+
+    Args:
+        job: the run.
+        folder: the results folder (its ``runs/`` exists).
+        st: the current code and libraries (:func:`stamp`).
+
+    Raises:
+        PathError: a damaged run cannot be removed.
+    """
+    import controllers  # noqa: F401
+    from bench.experiments.episode import run_episode
+
+    row, todo = _lookup(job, folder, st)
+    if row is not None:
+        return row
+    return _store(job, folder, st, todo, run_episode(todo[0], job.controller))
+
+
+def execute_batch(jobs: Sequence[Job], folder: str, st: dict[str, Any]) -> list[dict[str, Any]]:
+    """Run jobs of one scenario and one of the package's controllers (a task of
+    :func:`~bench.pipeline.pool.run_jobs`; see :func:`batch_key`): those not in the verified
+    cache are stepped together by the batched loop (:func:`bench.sim.batch.simulate_batch`),
+    those of one control period, physics step count, input delay, acceleration source and
+    kind of sensing in one batch, when it can stack them (:func:`bench.sim.batch.why_not`),
+    else one by one as :func:`execute` runs them.
+    The batched loop gives every episode exactly the record of the single loop
+    (tests/test_sim_batch.py), so the stored runs and rows are the same either way (the wall
+    time aside: a batch records its wall time shared equally by its episodes). Rows in job
+    order.
+
+    Raises:
+        PathError: a damaged run cannot be removed.
+    """
+    import controllers  # noqa: F401
+    from bench.experiments.episode import episode_setup, run_episode
+    from bench.sim.batch import simulate_batch, why_not
+
+    rows: list[dict[str, Any] | None] = []
+    todo: list[tuple[int, Job, Any]] = []
+    for i, job in enumerate(jobs):
+        row, t = _lookup(job, folder, st)
+        rows.append(row)
+        if row is None:
+            todo.append((i, job, t))
+    episodes: dict[int, Any] = {}
+    if len(todo) > 1 and batch_key(todo[0][1]) is not None \
+            and len({batch_key(j) for _, j, _ in todo}) == 1:
+        try:
+            setups = [episode_setup(t[0], j.controller) for _, j, t in todo]
+        except Exception:  # refused before its first sample: each job raises it as alone
+            setups = []
+        parts: dict[tuple[Any, ...], list[int]] = {}  # what why_not needs equal
+        for k, s in enumerate(setups):
+            parts.setdefault((s.control_period, s.substeps, s.input_delay, s.acceleration,
+                              s.ahead, s.sensing is None, s.plant.n), []).append(k)
+        for part in parts.values():
+            group = [setups[k] for k in part]
+            if len(group) > 1 and why_not(group) is None:
+                try:
+                    episodes.update(zip(part, simulate_batch(group), strict=True))
+                except ConfigError:  # refused before the first sample: each raises its own
+                    pass
+    for k, (i, job, t) in enumerate(todo):
+        ep = episodes[k] if k in episodes else run_episode(t[0], job.controller)
+        rows[i] = _store(job, folder, st, t, ep)
+    return [r for r in rows if r is not None]
+
+
+def batch_key(job: Job) -> tuple[str, str] | None:
+    """What jobs must share to be tried as one batch: their scenario and controller (one
+    model, one law); ``None`` for a controller from outside the package (it runs alone,
+    guarded: :func:`bench.experiments.episode.make_controller`)."""
+    from controllers.registry import get as get_controller
+    from controllers.registry import origin
+
+    try:
+        if origin(get_controller(job.controller).name) is not None:
+            return None
+    except Exception:  # an unknown name: the single run raises its own error
+        return None
+    return (job.scenario, job.controller)

@@ -13,13 +13,15 @@ counts the runs finished so far in a :class:`Tally`, for the line Ctrl-C prints.
 from __future__ import annotations
 
 import contextlib
+import itertools
+import math
 import signal
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from bench.pipeline.execute import execute, stamp
+from bench.pipeline.execute import batch_key, execute_batch, stamp
 from bench.pipeline.folder import remove_temporaries, runs_folder
 from bench.pipeline.jobs import check_jobs
 from bench.pipeline.lock import FolderLock
@@ -61,7 +63,7 @@ def _worker_init(lock: FolderLock) -> None:
     lock.forget_inherited()
 
 
-def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Job]) -> None:
+def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Any]) -> None:
     """Stop a pool at once: cancel what has not started, terminate the workers (a run in
     progress is lost; its files are written atomically, so nothing half-written remains
     but a temporary file, removed at the next start)."""
@@ -77,8 +79,33 @@ def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Job]) -> None:
             p.join(timeout=5)
 
 
+def tasks(jobs: Sequence[Job], batch: int = 1, n_jobs: int = 1) -> list[list[Job]]:
+    """The tasks of :func:`run_jobs`: the jobs of one scenario and one of the package's
+    controllers (:func:`~bench.pipeline.execute.batch_key`) grouped, in order of their first
+    job, each group cut into nearly equal tasks of at most ``batch`` jobs (and into at least
+    its share of the ``n_jobs`` workers, so that a study of one group keeps every worker
+    busy); a job of an outside controller is a task alone. ``batch`` = 1: one task per job,
+    in job order."""
+    if batch <= 1:
+        return [[j] for j in jobs]
+    groups: dict[Any, list[Job]] = {}
+    for i, j in enumerate(jobs):
+        k = batch_key(j)
+        groups.setdefault(i if k is None else k, []).append(j)
+    out: list[list[Job]] = []
+    for g in groups.values():
+        m = max(math.ceil(len(g) / batch), min(len(g), math.ceil(n_jobs * len(g) / len(jobs))))
+        q, r = divmod(len(g), m)
+        cuts = [0]
+        for i in range(m):
+            cuts.append(cuts[-1] + q + (i < r))
+        out += [g[a:b] for a, b in itertools.pairwise(cuts)]
+    return out
+
+
 def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1, quiet: bool = False, *,
-             lock: FolderLock | None = None, tally: Tally | None = None) -> list[dict]:
+             lock: FolderLock | None = None, tally: Tally | None = None,
+             batch: int = 1) -> list[dict]:
     """Run jobs (cached, in ``n_jobs`` processes) with a progress bar; rows in job order.
 
     A damaged cached run is reported in one line on stderr and recomputed; runs whose metrics
@@ -94,6 +121,10 @@ def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1, quiet: bool = Fals
             (and the temporary files a killed writer left are removed,
             :func:`~bench.pipeline.folder.remove_temporaries`).
         tally: counts the finished runs (a suite run's, for its Ctrl-C line).
+        batch: at most this many runs of one scenario and controller stepped together by
+            the batched loop (:func:`tasks`, :func:`~bench.pipeline.execute.execute_batch`;
+            the same stored runs and rows as 1, faster; Ctrl-C loses the batches in
+            progress). 1: one run at a time, in job order.
 
     Raises:
         OutOfRangeError: ``n_jobs`` < 1.
@@ -105,11 +136,11 @@ def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1, quiet: bool = Fals
         if lock is None:
             lock = stack.enter_context(FolderLock(out))
             remove_temporaries(out)
-        return _run(jobs, out, n_jobs, quiet, lock, tally)
+        return _run(jobs, out, n_jobs, quiet, lock, tally, batch)
 
 
 def _run(jobs: Sequence[Job], out: Path, n_jobs: int, quiet: bool, lock: FolderLock,
-         tally: Tally | None) -> list[dict]:
+         tally: Tally | None, batch: int = 1) -> list[dict]:
     """:func:`run_jobs`, the lock held."""
     runs_folder(out)
     st = stamp()
@@ -131,17 +162,20 @@ def _run(jobs: Sequence[Job], out: Path, n_jobs: int, quiet: bool, lock: FolderL
         bar.update()
 
     try:
+        todo = tasks(jobs, batch, n_jobs)
         if n_jobs <= 1:
-            for j in jobs:
-                take(j, execute(j, str(out), st))
+            for task in todo:
+                for j, row in zip(task, execute_batch(task, str(out), st), strict=True):
+                    take(j, row)
         else:
             pool = ProcessPoolExecutor(max_workers=n_jobs, initializer=_worker_init,
                                        initargs=(lock,))
-            futs: dict[Future, Job] = {}
+            futs: dict[Future, list[Job]] = {}
             try:
-                futs = {pool.submit(execute, j, str(out), st): j for j in jobs}
+                futs = {pool.submit(execute_batch, task, str(out), st): task for task in todo}
                 for f in as_completed(futs):
-                    take(futs[f], f.result())
+                    for j, row in zip(futs[f], f.result(), strict=True):
+                        take(j, row)
             except BaseException:
                 _abandon(pool, futs)
                 raise
@@ -155,11 +189,11 @@ def _run(jobs: Sequence[Job], out: Path, n_jobs: int, quiet: bool, lock: FolderL
 
 
 def job_runner(out: Path, n_jobs: int = 1, quiet: bool = False, *,
-               lock: FolderLock | None = None) -> Runner:
+               lock: FolderLock | None = None, batch: int = 1) -> Runner:
     """A :class:`~bench.studies.registry.Runner` running jobs into ``out`` (:func:`run_jobs`;
-    ``lock``: the folder's, when the caller holds it)."""
+    ``lock``: the folder's, when the caller holds it; ``batch``: as there)."""
 
     def runner(jobs: Sequence[Job], /) -> list[dict[str, Any]]:
-        return run_jobs(jobs, out, n_jobs, quiet, lock=lock)
+        return run_jobs(jobs, out, n_jobs, quiet, lock=lock, batch=batch)
 
     return runner

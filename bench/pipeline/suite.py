@@ -37,6 +37,9 @@ from bench.studies.registry import STUDIES, Job
 
 #: exit status after Ctrl-C (128 + SIGINT, as a shell reports it)
 INTERRUPTED = 130
+#: at most this many runs of one scenario and controller stepped together by the batched
+#: loop (:func:`~bench.pipeline.pool.run_jobs`; the same stored runs as one at a time)
+BATCH = 16
 
 
 def run_all_studies(folder: Path, n_jobs: int = 1, quiet: bool = False,
@@ -60,7 +63,8 @@ def run_all_studies(folder: Path, n_jobs: int = 1, quiet: bool = False,
     out: dict[str, Any] = {}
     with progress(None, "studies", unit="run", quiet=quiet) as bar:
         def runner(jobs: Sequence[Job], /) -> list[dict[str, Any]]:
-            rows = run_jobs(jobs, folder, n_jobs, quiet=True, lock=lock, tally=tally)
+            rows = run_jobs(jobs, folder, n_jobs, quiet=True, lock=lock, tally=tally,
+                            batch=BATCH)
             bar.update(len(jobs))
             return rows
 
@@ -137,7 +141,7 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
         phase = "runs"
         try:
             clear_summaries(folder)
-            rows = run_jobs(js, folder, jobs, quiet, lock=lock, tally=tally)
+            rows = run_jobs(js, folder, jobs, quiet, lock=lock, tally=tally, batch=BATCH)
             phase = "studies"
             n_cached = sum(r.pop("cached", False) for r in rows)
             studies = ({} if scenarios or controllers else
