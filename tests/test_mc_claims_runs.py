@@ -49,3 +49,37 @@ def test_episode_draws_are_paired_across_the_claims_runs(tiny_robustness: dict[s
     thetas = {tuple(r[k] for k in r if k.startswith("theta_true[")) for r in rows
               if r["run_id"] == RUNS[0]}
     assert len(thetas) == 3
+
+
+def test_a_task_runs_batched_with_the_rows_of_one_by_one() -> None:
+    """A task (episodes of one run id, perturbed differently) is stepped by the batched loop;
+    its rows are those of :func:`run_case` one by one (the wall time aside), also when a
+    draw changes the control period (that episode runs alone)."""
+    import bench.sim.batch
+    from bench.experiments.scenarios import get_scenario
+    from bench.mc.claims.runs import run_case, run_task
+
+    rid = get_scenario("rt-equivalent").run_id("kelly")
+    draws = [{"theta0_fraction": 0.1 * i, "kelly.kv": 18.0 + i} for i in range(3)]
+    draws.append({"theta0_fraction": 0.0, "control_period": 0.002})
+    task = [{"group": "g", "episode": i, "run": rid.to_dict(), "run_id": str(rid),
+             "overrides": {"duration": 0.3, **d}, "draw": d, "episode_seed": 7 + i,
+             "key": "k", "choice": []} for i, d in enumerate(draws)]
+    sizes: list[int] = []
+    real = bench.sim.batch.simulate_batch
+
+    def spy(setups):
+        sizes.append(len(setups))
+        return real(setups)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(bench.sim.batch, "simulate_batch", spy)
+        got = run_task(task)
+    assert sizes == [3]
+
+    def strip(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        return [{k: v for k, v in r.items() if "wall_time" not in k} for r in rows]
+
+    want = [run_case(s) for s in task]
+    assert len({r["metrics_json"] for r in want}) == 4  # the draws matter
+    assert strip(got) == strip(want)

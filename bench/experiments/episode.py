@@ -6,7 +6,7 @@ by :func:`bench.sim.loop.simulate`.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -153,3 +153,38 @@ def run_episode(spec: RunSpec | Mapping[str, Any], controller: str) -> Episode:
         raise ControllerError(str(exc)) from None
     ep.wall_time_s = time.perf_counter() - wall0
     return ep
+
+
+def run_episodes(specs: Sequence[RunSpec], controller: str) -> list[Episode]:
+    """The episodes of ``controller`` on ``specs`` (resolved for it), in order: those of one
+    control period, physics step count, input delay, acceleration source and kind of sensing
+    stepped together by the batched loop (:func:`bench.sim.batch.simulate_batch`) when it can
+    stack them (:func:`bench.sim.batch.why_not`), the others one by one
+    (:func:`run_episode`). The batched loop gives every episode exactly the record of the
+    single loop (tests/test_sim_batch.py); only the wall time differs (a batch's, shared
+    equally by its episodes). A controller from outside the package
+    (:func:`controllers.registry.origin`) always runs one by one, guarded.
+
+    Raises:
+        What :func:`run_episode` raises, for the first spec that raises it.
+    """
+    from bench.sim.batch import simulate_batch, why_not
+
+    done: dict[int, Episode] = {}
+    if len(specs) > 1 and origin(get_controller(controller).name) is None:
+        try:
+            setups = [loop_setup(s, make_controller(controller, s)) for s in specs]
+        except ConfigError:  # refused before its first sample: each raises it as alone
+            setups = []
+        parts: dict[tuple[Any, ...], list[int]] = {}  # what why_not needs equal
+        for k, st in enumerate(setups):
+            parts.setdefault((st.control_period, st.substeps, st.input_delay, st.acceleration,
+                              st.ahead, st.sensing is None, st.plant.n), []).append(k)
+        for part in parts.values():
+            group = [setups[k] for k in part]
+            if len(group) > 1 and why_not(group) is None:  # type: ignore[arg-type]
+                try:
+                    done.update(zip(part, simulate_batch(group), strict=True))  # type: ignore[arg-type]
+                except ConfigError:  # refused before the first sample: each raises its own
+                    pass
+    return [done[k] if k in done else run_episode(s, controller) for k, s in enumerate(specs)]

@@ -16,7 +16,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from bench.errors import ConfigError
 from bench.experiments.scenarios import get_scenario
 from bench.paths import PathError
 from bench.results.cache import CachedRun, read_run, remove_run, rewrite_metrics, write_run
@@ -131,10 +130,9 @@ def execute(job: Job, folder: str, st: dict[str, Any]) -> dict[str, Any]:
 def execute_batch(jobs: Sequence[Job], folder: str, st: dict[str, Any]) -> list[dict[str, Any]]:
     """Run jobs of one scenario and one of the package's controllers (a task of
     :func:`~bench.pipeline.pool.run_jobs`; see :func:`batch_key`): those not in the verified
-    cache are stepped together by the batched loop (:func:`bench.sim.batch.simulate_batch`),
-    those of one control period, physics step count, input delay, acceleration source and
-    kind of sensing in one batch, when it can stack them (:func:`bench.sim.batch.why_not`),
-    else one by one as :func:`execute` runs them.
+    cache are stepped together by the batched loop where it can stack them
+    (:func:`bench.experiments.episode.run_episodes`), else one by one as :func:`execute`
+    runs them.
     The batched loop gives every episode exactly the record of the single loop
     (tests/test_sim_batch.py), so the stored runs and rows are the same either way (the wall
     time aside: a batch records its wall time shared equally by its episodes). Rows in job
@@ -144,8 +142,7 @@ def execute_batch(jobs: Sequence[Job], folder: str, st: dict[str, Any]) -> list[
         PathError: a damaged run cannot be removed.
     """
     import controllers  # noqa: F401
-    from bench.experiments.episode import episode_setup, run_episode
-    from bench.sim.batch import simulate_batch, why_not
+    from bench.experiments.episode import run_episode, run_episodes
 
     rows: list[dict[str, Any] | None] = []
     todo: list[tuple[int, Job, Any]] = []
@@ -154,26 +151,12 @@ def execute_batch(jobs: Sequence[Job], folder: str, st: dict[str, Any]) -> list[
         rows.append(row)
         if row is None:
             todo.append((i, job, t))
-    episodes: dict[int, Any] = {}
     if len(todo) > 1 and batch_key(todo[0][1]) is not None \
             and len({batch_key(j) for _, j, _ in todo}) == 1:
-        try:
-            setups = [episode_setup(t[0], j.controller) for _, j, t in todo]
-        except Exception:  # refused before its first sample: each job raises it as alone
-            setups = []
-        parts: dict[tuple[Any, ...], list[int]] = {}  # what why_not needs equal
-        for k, s in enumerate(setups):
-            parts.setdefault((s.control_period, s.substeps, s.input_delay, s.acceleration,
-                              s.ahead, s.sensing is None, s.plant.n), []).append(k)
-        for part in parts.values():
-            group = [setups[k] for k in part]
-            if len(group) > 1 and why_not(group) is None:
-                try:
-                    episodes.update(zip(part, simulate_batch(group), strict=True))
-                except ConfigError:  # refused before the first sample: each raises its own
-                    pass
-    for k, (i, job, t) in enumerate(todo):
-        ep = episodes[k] if k in episodes else run_episode(t[0], job.controller)
+        eps = run_episodes([t[0] for _, _, t in todo], todo[0][1].controller)
+    else:
+        eps = [run_episode(t[0], j.controller) for _, j, t in todo]
+    for (i, job, t), ep in zip(todo, eps, strict=True):
         rows[i] = _store(job, folder, st, t, ep)
     return [r for r in rows if r is not None]
 

@@ -183,13 +183,20 @@ def episode_tasks(g: Group, episodes: Sequence[int], seed: int,
 
 def run_case(spec: dict[str, Any]) -> dict[str, Any]:
     """One run of one episode (a pure function of ``spec``; picklable): its row."""
-    from bench.evaluation.metrics import compute
     from bench.experiments.episode import run_episode
-    from benchcore.jsonio import dumps_strict
 
     rid = RunId.from_dict(spec["run"])
     cfg = get_scenario(rid.scenario).effective(spec["overrides"], rid.controller)
-    met = compute(run_episode(cfg, rid.controller), rid.scenario).to_dict()
+    return _case_row(spec, run_episode(cfg, rid.controller))
+
+
+def _case_row(spec: dict[str, Any], ep: Any) -> dict[str, Any]:
+    """The row of a spec and its episode."""
+    from bench.evaluation.metrics import compute
+    from benchcore.jsonio import dumps_strict
+
+    rid = RunId.from_dict(spec["run"])
+    met = compute(ep, rid.scenario).to_dict()
     row: dict[str, Any] = {"group": spec["group"], "episode": spec["episode"],
                            "run_id": spec["run_id"], "case": case_of(rid),
                            "scenario": rid.scenario, "controller": rid.controller,
@@ -208,8 +215,17 @@ def run_case(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def run_task(task: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The rows of a task (runs of one run id; a pure function of it; picklable)."""
-    return [run_case(s) for s in task]
+    """The rows of a task (runs of one run id, :func:`batches`; a pure function of it;
+    picklable): its episodes stepped together by the batched loop where it can stack them
+    (:func:`bench.experiments.episode.run_episodes`; the same records as one by one)."""
+    from bench.experiments.episode import run_episodes
+
+    rids = [RunId.from_dict(s["run"]) for s in task]
+    if len(task) < 2 or len({(r.scenario, r.controller) for r in rids}) > 1:
+        return [run_case(s) for s in task]
+    sc, c = get_scenario(rids[0].scenario), rids[0].controller
+    eps = run_episodes([sc.effective(s["overrides"], c) for s in task], c)
+    return [_case_row(s, ep) for s, ep in zip(task, eps, strict=True)]
 
 
 def batches(specs: list[dict[str, Any]], jobs: int) -> list[list[dict[str, Any]]]:
