@@ -180,6 +180,36 @@ def test_outputs_written(tiny):
     assert not list(out.rglob("*.tmp"))
 
 
+def test_outputs_in_two_workers_are_the_same_files(tiny, tmp_path):
+    """The figures drawn in a pool of two workers (with the claims in the parent meanwhile)
+    are the files of one process, byte for byte, in the same order, with the same claims,
+    studies and report."""
+    import shutil
+
+    out, rows, _claims, _figs = tiny
+    studies = {k: v for k, v in json.loads((out / "studies.json").read_text()).items()
+               if k != "T3-T4"}
+    got = {}
+    for jobs in (1, 2):
+        copy = tmp_path / f"jobs{jobs}"
+        shutil.copytree(out, copy)
+        shutil.rmtree(copy / "figures")
+        got[jobs] = write_outputs(copy, rows, studies, quiet=True, jobs=jobs)
+    # as text: a claim's NaN (a metric not measured) is not equal to another NaN object
+    assert json.dumps(got[1]) == json.dumps(got[2])
+    assert [f["number"] for f in got[2][1]] == EXPECTED_FIGURES
+    a, b = tmp_path / "jobs1", tmp_path / "jobs2"
+    names = sorted(f.name for f in (a / "figures").iterdir())
+    assert names == sorted(f.name for f in (b / "figures").iterdir()) and names
+    for n in names:
+        assert (a / "figures" / n).read_bytes() == (b / "figures" / n).read_bytes(), n
+    def text(f: Path) -> str:  # the report's "written <minute>" aside
+        return re.sub(r"written \d{4}-\d\d-\d\d \d\d:\d\d", "written", f.read_text())
+
+    for n in ("claims.json", "studies.json", "report.md", "report.html"):
+        assert text(a / n) == text(b / n), n
+
+
 def test_markdown_figures_exist(tiny):
     out, _, _, figs = tiny
     md = (out / "report.md").read_text()

@@ -56,11 +56,12 @@ class Tally:
         return len(self.ids - set(ids))
 
 
-def _worker_init(lock: FolderLock) -> None:
+def _worker_init(lock: FolderLock | None) -> None:
     """In a pool worker: Ctrl-C is the parent's business (it terminates the workers), and
     the lock file descriptor inherited by fork is closed (the lock stays the parent's)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    lock.forget_inherited()
+    if lock is not None:
+        lock.forget_inherited()
 
 
 def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Any]) -> None:

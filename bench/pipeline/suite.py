@@ -153,7 +153,8 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
             phase = "outputs"
             write_metrics(folder, rows)
             write_versions(folder, rows)
-            claims, figs = write_outputs(folder, rows, studies, quiet, robustness)
+            claims, figs = write_outputs(folder, rows, studies, quiet, robustness,
+                                          jobs=jobs, lock=lock)
         except KeyboardInterrupt:
             sys.stderr.write(_interrupted(folder, ids, tally, phase))
             sys.stderr.flush()

@@ -297,6 +297,16 @@ def make_figures(folder: Path, rows: list[dict[str, Any]], quiet: bool = False) 
     <caption>" (at most two lines), with the catalogue's note under it; progress on stderr
     unless ``quiet``. Returns ``[{number, caption, file, scenario, chapter, title}]`` in
     report order (``title``: the title as drawn)."""
+    specs = figure_specs(rows)
+    with progress(len(specs), "figures", unit="figure", quiet=quiet) as bar:
+        return draw_figures(folder, specs, bar.update)
+
+
+def draw_figures(folder: Path, specs: list[FigureSpec], done: Any = None) -> list[dict]:
+    """Render the figures of ``specs`` (part of :func:`figure_specs`) as :func:`make_figures`
+    does, and return their records in order; ``done()`` after each figure. Each figure
+    depends only on its runs and the theme, so parts may be drawn in separate processes
+    (``make bench``: :func:`bench.pipeline.outputs.write_outputs`), with the same files."""
     cache: dict[RunId | str, dict[str, Any]] = {}
 
     def data(rid: RunId | str) -> dict[str, Any]:
@@ -305,8 +315,7 @@ def make_figures(folder: Path, rows: list[dict[str, Any]], quiet: bool = False) 
         return cache[rid]
 
     out = []
-    specs = figure_specs(rows)
-    with themed(), progress(len(specs), "figures", unit="figure", quiet=quiet) as bar:
+    with themed():
         for spec in specs:
             fig = _draw(spec, data)
             title = figure_title(spec.number, spec.entry.caption,
@@ -322,5 +331,6 @@ def make_figures(folder: Path, rows: list[dict[str, Any]], quiet: bool = False) 
             out.append({"number": spec.number, "caption": spec.caption, "file": rel,
                         "scenario": spec.entry.scenario, "chapter": spec.entry.chapter,
                         "title": title})
-            bar.update()
+            if done is not None:
+                done()
     return out
