@@ -30,11 +30,10 @@ lock:
 	"$$d/bin/python" -m pip freeze --exclude-editable >> "$$d/lock"; \
 	mv "$$d/lock" $(CONSTRAINTS)
 
+# the benchmark's numbers, figures and report; no videos (nothing in the report reads them,
+# and two arm videos cost about a minute of rendering): `make video` renders them when asked
 bench: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT)
-	@# the arms chapter's videos (headless EGL, with progress; skipped with one line where EGL is missing)
-	MUJOCO_GL=egl $(BIN)/python -m bench video puma-payload --controller kelly --compare slotine_li --out $(OUT)/videos/puma-payload.mp4 || echo "arm videos skipped"
-	MUJOCO_GL=egl $(BIN)/python -m bench video panda-payload --controller kelly --compare slotine_li --out $(OUT)/videos/panda-payload.mp4 || echo "arm videos skipped"
 
 # the whole benchmark with the claims' robustness study at full size (N = 200 perturbed
 # episodes per run; the finished episodes of `make bench` are reused)
