@@ -116,8 +116,8 @@ def test_tasks_group_jobs_of_one_scenario_and_controller():
 
 def test_batched_runs_equal_one_at_a_time(tmp_path, monkeypatch):
     """The stored arrays, sidecars and rows of batch = 16 are those of batch = 1 (the wall
-    time and the hashes covering it aside), serially and in two workers, and the batched
-    loop really ran the stackable groups."""
+    time and the hashes covering it aside), serially and in two workers; the batched loop
+    really ran the stackable groups, each configuration once."""
     import numpy as np
 
     import bench.sim.batch
@@ -134,7 +134,10 @@ def test_batched_runs_equal_one_at_a_time(tmp_path, monkeypatch):
 
     monkeypatch.setattr(bench.sim.batch, "simulate_batch", spy)
     serial = run_jobs(js, tmp_path / "serial", 1, quiet=True, batch=16)
-    assert sorted(sizes) == [4, 7]  # kelly: 1 + 3 + 3; slotine_li: 1 + 3 (the fine step alone)
+    # kelly: 1 + 3 + 3 runs, of which the scenario's own, lambda = 25 and theta0 = 0 are one
+    # configuration, simulated once; slotine_li: 1 + 3 (the fine step alone), of which the
+    # scenario's own and theta0 = 0 are one
+    assert sorted(sizes) == [3, 5]
     monkeypatch.setattr(bench.sim.batch, "simulate_batch", real)
     two = run_jobs(js, tmp_path / "two", 2, quiet=True, batch=16)
     for rows in (serial, two):

@@ -132,8 +132,9 @@ def execute_batch(jobs: Sequence[Job], folder: str, st: dict[str, Any]) -> list[
     :func:`~bench.pipeline.pool.run_jobs`; see :func:`batch_key`): those not in the verified
     cache are stepped together by the batched loop where it can stack them
     (:func:`bench.experiments.episode.run_episodes`), else one by one as :func:`execute`
-    runs them.
-    The batched loop gives every episode exactly the record of the single loop
+    runs them; jobs of one cache key (one configuration and controller under two run ids)
+    are simulated once and stored under each id. The batched loop gives every episode
+    exactly the record of the single loop
     (tests/test_sim_batch.py), so the stored runs and rows are the same either way (the wall
     time aside: a batch records its wall time shared equally by its episodes). Rows in job
     order.
@@ -151,13 +152,20 @@ def execute_batch(jobs: Sequence[Job], folder: str, st: dict[str, Any]) -> list[
         rows.append(row)
         if row is None:
             todo.append((i, job, t))
-    if len(todo) > 1 and batch_key(todo[0][1]) is not None \
-            and len({batch_key(j) for _, j, _ in todo}) == 1:
-        eps = run_episodes([t[0] for _, _, t in todo], todo[0][1].controller)
+    # jobs of one cache key (the same configuration under two names, e.g. a sweep's point
+    # at the scenario's own value) are simulated once: the episode is a function of the key
+    first: dict[tuple[str, str], int] = {}
+    for k, (_, job, t) in enumerate(todo):
+        first.setdefault((t[1], job.controller), k)
+    once = sorted(set(first.values()))
+    if len(once) > 1 and batch_key(todo[0][1]) is not None \
+            and len({batch_key(todo[k][1]) for k in once}) == 1:
+        eps = run_episodes([todo[k][2][0] for k in once], todo[0][1].controller)
     else:
-        eps = [run_episode(t[0], j.controller) for _, j, t in todo]
-    for (i, job, t), ep in zip(todo, eps, strict=True):
-        rows[i] = _store(job, folder, st, t, ep)
+        eps = [run_episode(todo[k][2][0], todo[k][1].controller) for k in once]
+    ep_of = dict(zip(once, eps, strict=True))
+    for i, job, t in todo:
+        rows[i] = _store(job, folder, st, t, ep_of[first[(t[1], job.controller)]])
     return [r for r in rows if r is not None]
 
 
