@@ -83,3 +83,31 @@ def test_declared_physics_is_converged(run_scenario, scenario, controller, extra
         rows.append({**compute(ep, scenario).to_dict(), "run_id": scenario})
     worst = max(N.change(*rows).values())
     assert worst < N.TOL, f"{scenario}/{controller}: {worst:.3g}"
+
+
+def test_the_ladder_runs_in_one_call_each_rung_gets_its_rows(monkeypatch) -> None:
+    """convergence() gives the runner every rung's jobs at once (one pool, no worker idle
+    between rungs) and hands each rung the rows of its own jobs."""
+    import bench.studies.convergence as conv
+
+    calls: list[list[str]] = []
+
+    def runner(jobs):
+        calls.append([j.run_id for j in jobs])
+        return [{"run_id": j.run_id} for j in jobs]
+
+    seen = {}
+
+    def evaluate(chapter, rows, durations):
+        seen.update(rows)
+        return {"settings": [], "chosen": None,
+                "default": {"integrator": "x", "physics_dt": 1.0, "converged": False}}
+
+    monkeypatch.setattr(conv, "evaluate", evaluate)
+    monkeypatch.setattr(conv, "_table", lambda chapter, res: "")
+    chapter = next(iter(conv.CHAPTERS))
+    res = conv.convergence(chapter, runner)
+    assert len(calls) == 1 and calls[0] == res["runs"]
+    assert list(seen) == list(conv.LADDER)
+    for (integ, dt), rows in seen.items():
+        assert [r["run_id"] for r in rows] == [j.run_id for j in conv._jobs(chapter, integ, dt)]

@@ -225,9 +225,12 @@ def _table(chapter: str, res: Mapping[str, Any]) -> str:
 
 def convergence(chapter: str, runner: Runner) -> dict[str, Any]:
     """Run one chapter's ladder and return its table (:func:`evaluate`) and its text."""
-    rows: dict[tuple[str, float], list[dict[str, Any]]] = {}
-    for integ, dt in LADDER:
-        rows[(integ, dt)] = runner(_jobs(chapter, integ, dt))
+    # every rung in one call of the runner: one pool, its workers busy to the last run
+    # (a call per rung waited for each rung's slowest run with a worker idle)
+    ladder = {(integ, dt): _jobs(chapter, integ, dt) for integ, dt in LADDER}
+    got = iter(runner([j for js in ladder.values() for j in js]))
+    rows: dict[tuple[str, float], list[dict[str, Any]]] = {
+        k: [next(got) for _ in js] for k, js in ladder.items()}
     durations = [get_scenario(sc).effective(extra, c).timing.duration
                  for sc, ctrls, extra in CHAPTERS[chapter] for c in ctrls]
     res = evaluate(chapter, rows, durations)
