@@ -50,8 +50,8 @@ from controllers.robust import Robust
 @dataclass(frozen=True)
 class CompositeGains(SlidingGains, Adaptation, Robust):
     """The gains every composite rule shares: :math:`K_d`, Λ, Γ⁻¹, κ, :math:`\\lambda_f`; the
-    robust modifications of :mod:`controllers.robust` (ε = s, G = Γ⁻¹; refused by the rule with
-    gain adaptation, :mod:`controllers.composite_ls`)."""
+    robust modifications of :mod:`controllers.robust` (ε = s, G = Γ⁻¹; the rule with gain
+    adaptation takes their least-squares forms, :mod:`controllers.composite_ls`)."""
 
     kappa: float = param(0.1, lo=0.0, hi=1e6, tune=(0.1, 10.0),
                          doc="weight κ of the prediction error, R = κ K_d⁻¹")
@@ -74,6 +74,8 @@ class Composite(Controller):
     Params: ClassVar[type[Params]] = CompositeParams
     batched = True  # the law broadcasts (benchcore.stacked)
     needs_acceleration = True
+    #: the rule applies the robust modifications itself (composite_ls: its gain P(t))
+    robust_in_rule = False
 
     def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__(*args, **kwargs)
@@ -112,7 +114,8 @@ class Composite(Controller):
         eps = dot(W, theta) - tau_f
         z_dot = prediction.derivative(W, tau_f, self.model.Y(q, qd, qd, qdd), tau, self.lam_f)
         theta_dot, extra_dot = self._rule(x, Y, s, W, eps)
-        if self.robust_on:  # controllers.robust, ε = s (the whole rule, prediction term too)
+        if self.robust_on and not self.robust_in_rule:  # controllers.robust, ε = s (the
+            # whole rule, prediction term too)
             theta_dot = self.robust_update(theta_dot, theta, s)
         return tau, np.concatenate([theta_dot, z_dot, *extra_dot], axis=-1)
 

@@ -12,7 +12,9 @@ forms (docs/robust.md), off by default and then not touching the law at all.
   the sample where the unprojected estimates leave it, and for a box never reached;
 - bad input: one line naming the key;
 - every registered adaptive law takes the options (its ``Params`` includes :class:`Robust`)
-  and is checked here, except ``composite_ls``, which refuses them with one line.
+  and is checked here; ``composite_ls`` takes their least-squares forms (the gain P(t) in
+  place of G, Ṗ's information term in the dead zone, the projection in P's metric), checked
+  against those forms.
 """
 
 from __future__ import annotations
@@ -36,8 +38,8 @@ from controllers.robust import Robust, modify, nonnegative
 LAWS = ["kelly", "slotine_li", "slotine_li_int", "aid", "aid_svd", "slotine_li_svd",
         "slotine_li_int_svd", "craig_hsu_sastry", "desired_compensation", "passivity",
         "composite", "concurrent"]
-#: the adaptive laws that declare the options and refuse them (a state gain P(t))
-REFUSING = ["composite_ls"]
+#: the adaptive laws whose options take the least-squares forms (a state gain P(t))
+LEAST_SQUARES = ["composite_ls"]
 BASE = {"duration": 0.5, "theta0_fraction": 0.5}
 
 
@@ -61,7 +63,7 @@ def _state(ctrl: Any, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
     return q, qd, qdd, rq, rqd, rqdd, x
 
 
-@pytest.mark.parametrize("controller", LAWS)
+@pytest.mark.parametrize("controller", LAWS + LEAST_SQUARES)
 def test_off_by_default_the_law_is_untouched(controller):
     """With every option at its default no modification is on: the law runs its original
     code (the saved episodes are reproduced bit for bit: docs/robust.md)."""
@@ -170,7 +172,7 @@ def test_dead_zone_stops_adaptation_inside(controller):
 
 
 @pytest.mark.parametrize("controller", ["kelly", "slotine_li", "aid_svd", "slotine_li_int",
-                                        *LAWS[7:]])
+                                        *LAWS[7:], *LEAST_SQUARES])
 def test_projection_keeps_the_box_and_the_law_inside_it(controller):
     free = run_episode(_cfg(controller, {}), controller)
     th = free.theta
@@ -227,7 +229,7 @@ def test_bounds_in_the_wrong_order_are_refused():
         _law("slotine_li", projection="box", proj_lo=(0.0, 0.0, 2.0), proj_hi=(1e3, 1e3, 1.0))
 
 
-@pytest.mark.parametrize("controller", LAWS)
+@pytest.mark.parametrize("controller", LAWS + LEAST_SQUARES)
 def test_a_batch_with_the_options_on_equals_its_single_runs(controller):
     """The modifications on stacked arrays give each episode its single record, bit for bit."""
     c = controller
@@ -244,20 +246,9 @@ def test_a_batch_with_the_options_on_equals_its_single_runs(controller):
 
 def test_every_registered_adaptive_law_takes_the_options():
     """A law added later cannot forget them: every adaptive law of the package includes the
-    group in its ``Params`` and is one of the laws checked above (or refuses them)."""
+    group in its ``Params`` and is one of the laws checked above."""
     own = {name: cls for name, cls in CONTROLLERS.items()
            if cls.__module__.startswith("controllers.") and cls.adaptive}
     for name, cls in own.items():
         assert issubclass(cls.Params, Robust), f"{name}.Params lacks controllers.robust.Robust"
-    assert set(own) == set(LAWS) | set(REFUSING)
-
-
-@pytest.mark.parametrize("over", [{"sigma_mod": 0.1}, {"e_mod": 1.0}, {"dead_zone": 0.01},
-                                  {"projection": "physical"}])
-def test_composite_ls_refuses_the_options_in_one_line(over):
-    """P(t) is a state, not the constant diagonal gain the forms take (docs/robust.md); off,
-    the law builds (and its records are its own: tests/test_controllers_composite_ls.py)."""
-    key = next(iter(over))
-    with pytest.raises(ControllerError, match=rf"^composite_ls\.{key}: .*adapts its gain P\(t\)"):
-        _law("composite_ls", **over)
-    assert not _law("composite_ls").robust_on
+    assert set(own) == set(LAWS) | set(LEAST_SQUARES)
