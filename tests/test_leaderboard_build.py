@@ -44,7 +44,7 @@ def test_a_users_law_enters_by_file_on_the_same_seeds(tmp_path: Path, capsys) ->
             "--controller", "examples/my_controller.py:MyController"]
     assert main(argv) == 0
     out = capsys.readouterr().out
-    assert re.search(r"^\s*\d+\s+my_controller \*", out, re.M)
+    assert re.search(r"^default\s+\d+\s+my_controller \*", out, re.M)
     res = json.loads((tmp_path / "mine" / "leaderboard.json").read_text())
     assert res["external"] == ["my_controller"]
     assert "my_controller" in {s["controller"] for s in res["scores"]}
@@ -65,7 +65,9 @@ class _Check(HTMLParser):
         self.hrefs: list[str] = []
 
     def handle_starttag(self, tag, attrs):
-        if tag in ("meta",):
+        if tag in ("meta", "img"):  # void elements
+            if tag == "img":
+                self.hrefs.append(dict(attrs)["src"])
             return
         self.stack.append(tag)
         if tag == "table":
@@ -93,6 +95,7 @@ def test_the_page_is_well_formed_and_sortable(tmp_path: Path) -> None:
         assert len(set(counts)) == 1, table  # every row as wide as the header
     assert len(p.rows["cells"]) == 1 + 6 and len(p.rows["ranking"]) == 1 + 3
     assert SORT_JS.strip() in page and "addEventListener(\"click\"" in page
+    assert "scores.png" in p.hrefs  # the figure
     for h in p.hrefs:  # each cell links to its runs' statistics
         assert (tmp_path / h).is_file()
     assert "## Conditions" in (tmp_path / "leaderboard.md").read_text()
@@ -110,3 +113,51 @@ def test_every_declared_cell_resolves_for_every_law(robot: str) -> None:
         for law in laws:
             controllers.get(law)
             get_scenario(cell.scenario).effective(cell.overrides, law)
+
+
+def test_the_tuned_policy_has_an_equal_budget_on_a_disjoint_episode(tmp_path: Path) -> None:
+    """Every law gets the same number of trials on the tuning episode (seed + 1), which is
+    none of the evaluation episodes; the tuned cells run the default cells' episodes; the
+    best trial is never worse than the defaults (trial 0) on the tuning episode; both
+    policies are in every table."""
+    import pyarrow.parquet as pq
+
+    from bench.leaderboard.tuned import problem, tuning_seed
+
+    kw = {**KW, "n": 2, "controllers": ["pd"], "conditions": ["nominal"]}
+    res = build(tmp_path, jobs=1, tune_trials=2, **kw)
+    t = res["tuning"]
+    assert res["policies_built"] == ["default", "tuned"]
+    assert t["seed"] == tuning_seed(KW["seed"]) != KW["seed"] and t["trials"] == 2
+    assert {s["law"] for s in t["studies"]} == {"pd", "computed_torque"}
+    for st in t["studies"]:
+        assert st["tuned"] and st["trials"] == 2 and sum(st["counts"].values()) == 2
+        assert st["best_value"] <= st["default_value"]
+        assert set(st["overrides"]) == {f"{st['law']}.kp", f"{st['law']}.kv"}
+    # the tuning episode's plant is none of the evaluation episodes' plants
+    robot = next(r for r in ROBOTS if r.name == "rt")
+    tuned_plant = problem(robot, "pd", KW["seed"], 2, KW["overrides"]).extra
+    default = pq.read_table(tmp_path / "cells" / "rt__nominal" / "episodes.parquet").to_pylist()
+    mass = [k for k in tuned_plant if k.startswith("plant.mass")]
+    assert mass
+    from bench.mc.study import episode_specs
+
+    ev = episode_specs(robot.scenario, ["pd"], range(2), KW["seed"], list(robot.perturb),
+                       {**robot.overrides, **KW["overrides"]})
+    for e in ev:
+        assert all(e["overrides"][k] != tuned_plant[k] for k in mass)
+    tuned = pq.read_table(tmp_path / "cells-tuned" / "rt__nominal" / "pd" /
+                          "episodes.parquet").to_pylist()
+    assert sorted(r["episode_seed"] for r in tuned) == sorted(
+        r["episode_seed"] for r in default if r["controller"] == "pd")
+    rows = list(csv.DictReader(open(tmp_path / "leaderboard.csv")))
+    assert {(r["policy"], r["controller"]) for r in rows} == {
+        (p, c) for p in ("default", "tuned") for c in ("pd", "computed_torque")}
+    sc = list(csv.DictReader(open(tmp_path / "scores.csv")))
+    assert len(sc) == 4 and {r["policy"] for r in sc} == {"default", "tuned"}
+    assert "## Tuning" in (tmp_path / "leaderboard.md").read_text()
+    # tuned gains differ from the defaults (else the policy would be the default one again)
+    pd_t = next(s for s in t["studies"] if s["law"] == "pd")
+    if pd_t["best_trial"] != 0:
+        cfg = get_scenario(robot.scenario).effective({}, "pd")
+        assert pd_t["overrides"]["pd.kp"] != cfg["pd.kp"]

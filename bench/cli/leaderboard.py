@@ -39,6 +39,10 @@ def add_parser(sub: Any, positive_int: Any) -> None:
                          "torque-limit, sensors, delay (repeatable)")
     lb.add_argument("--duration", type=float, metavar="S",
                     help="episode length of every cell [s] (default: each robot's)")
+    lb.add_argument("--tune-trials", type=positive_int, metavar="T",
+                    help="also the tuned gain policy: every law tuned per robot with T "
+                         "Optuna trials of one episode (the same for all; make bench: 4, "
+                         "make bench-mc: 16; default: the default gains only)")
     lb.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                     help="worker processes (the tables do not depend on it; default: 1)")
     lb.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -65,14 +69,16 @@ def leaderboard_command(args: argparse.Namespace) -> int:
     res = build(args.out, n=args.episodes, seed=args.seed, jobs=args.jobs,
                 controllers=args.law, extra=extra, robots=args.robot,
                 conditions=args.condition, overrides=ov,
-                progress=not args.quiet and sys.stderr.isatty())
+                progress=not args.quiet and sys.stderr.isatty(), tune_trials=args.tune_trials)
     mine = set(extra)
-    print(f"{'rank':>4}  {'law':<22} {'score':>8}  {'95 % CI':<20} scored  div/sat/miss")
+    print(f"{'policy':<8} {'rank':>4}  {'law':<22} {'score':>8}  {'95 % CI':<20} scored  "
+          f"div/sat/miss")
     for s in res["scores"]:
         name = s["controller"] + (" *" if s["controller"] in mine else "")
-        print(f"{s['rank']:>4}  {name:<22} {_g(s['score']):>8}  "
+        print(f"{s['policy']:<8} {s['rank']:>4}  {name:<22} {_g(s['score']):>8}  "
               f"{_ci(s['ci_low'], s['ci_high']):<20} {s['n_scored']:>6}  "
               f"{s['n_diverged']}/{s['n_saturated']}/{s['n_missing']}")
-    print(f"{len(res['cells'])} cells x {res['n_episodes']} episodes, seed {res['seed']}; "
+    print(f"{len(res['cells'])} cells x {res['n_episodes']} episodes, seed {res['seed']}, "
+          f"policies {', '.join(res['policies_built'])}; {res['wall_time_s']:.0f} s; "
           f"{args.out}/index.html")
     return 0

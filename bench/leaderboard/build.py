@@ -9,10 +9,15 @@ through :func:`bench.experiments.episode.run_episode` like every run of the benc
 - ``leaderboard.csv``: one row per (cell, law), tidy (:func:`bench.leaderboard.score.cell_table`);
 - ``scores.csv``: one row per law, ranked (:func:`bench.leaderboard.score.scores`);
 - ``leaderboard.json``: both, the cells, the cells left out and why, seeds, sizes, policy;
-- ``leaderboard.md`` (the report's chapter) and ``index.html`` (:mod:`bench.leaderboard.page`).
+- ``leaderboard.md`` (the report's chapter) and ``index.html`` (:mod:`bench.leaderboard.page`),
+  with ``scores.png`` (:mod:`bench.leaderboard.figure`).
 
-Gain policy: ``default`` (every law's documented defaults and the scenario's gains). The
-equal-budget tuned policy is not built yet (docs/leaderboard.md).
+Gain policies: ``default`` (every law's documented defaults and the scenario's gains) and,
+with ``tune_trials``, ``tuned`` (:mod:`bench.leaderboard.tuned`: each law tuned per robot with
+the same budget on a tuning episode none of the cells runs, then its gains fixed in every cell
+of that robot; each law its own study in ``OUT/cells-tuned/<cell>/<law>/``, the same episodes
+and draws as the default cells). Every table has a ``policy`` column; each policy is scored
+against its own reference (computed torque under that policy).
 """
 
 from __future__ import annotations
@@ -30,8 +35,8 @@ from bench.errors import ConfigError, OutOfRangeError
 from bench.leaderboard.conditions import Cell, cells
 from bench.leaderboard.score import METRIC, REFERENCE, cell_table, scores
 
-#: the gain policies built
-POLICIES = ("default",)
+#: the gain policies
+POLICIES = ("default", "tuned")
 
 
 def builtin_laws() -> list[str]:
@@ -52,13 +57,14 @@ def peak_torque(cell: Cell) -> list[float]:
     return [float(x) for x in np.max(np.abs(run_episode(cfg, REFERENCE).u), axis=0)]
 
 
-def _episode_rows(folder: Path, cell: Cell) -> list[dict[str, Any]]:
+def _episode_rows(folder: Path, cell: Cell, policy: str = "default") -> list[dict[str, Any]]:
     import pyarrow.parquet as pq
 
     out = []
     for r in pq.read_table(folder / "episodes.parquet").to_pylist():
         v = r.get(METRIC)
-        out.append({"cell": cell.name, "robot": cell.robot, "condition": cell.condition,
+        out.append({"policy": policy, "cell": cell.name, "robot": cell.robot,
+                    "condition": cell.condition,
                     "controller": r["controller"], "episode": int(r["episode"]),
                     "episode_seed": int(r["episode_seed"]),
                     "value": None if v is None or not np.isfinite(v) else float(v),
@@ -70,7 +76,7 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
           controllers: Sequence[str] | None = None, extra: Sequence[str] = (),
           robots: list[str] | None = None, conditions: list[str] | None = None,
           overrides: dict[str, Any] | None = None, n_resamples: int = 2000,
-          progress: bool = False) -> dict[str, Any]:
+          progress: bool = False, tune_trials: int | None = None) -> dict[str, Any]:
     """Run (or resume) the leaderboard into ``out``; returns ``leaderboard.json``'s content.
 
     Args:
@@ -84,9 +90,11 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
         overrides: keys set in every cell after the robots' (e.g. ``{"duration": 1.5}``).
         n_resamples: bootstrap resamples of the CIs.
         progress: progress bars.
+        tune_trials: the tuned policy's budget per law and robot (trials of one episode;
+            None: the default policy only).
 
     Raises:
-        ConfigError: a bad size, law list, robot, condition or key.
+        ConfigError: a bad size, law list, robot, condition, key or budget.
     """
     from bench.mc.schedulers import get_scheduler
     from bench.mc.study import run_study
@@ -105,6 +113,15 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
     rows: list[dict[str, Any]] = []
     cell_info = []
     t0 = time.perf_counter()
+    tuning: dict[tuple[str, str], Any] = {}
+    if tune_trials is not None:
+        from bench.leaderboard.conditions import ROBOTS
+        from bench.leaderboard.tuned import tune
+
+        used = {c.robot for c in todo}
+        tuning = tune(folder, [r for r in ROBOTS if r.name in used], laws, seed, tune_trials,
+                      jobs, overrides)
+    t_tune = time.perf_counter() - t0
     sched = get_scheduler(None, jobs)
     try:
         for cell in todo:
@@ -116,25 +133,46 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
             run_study(cell.scenario, laws, n, seed, cell.perturb, d, jobs, sched,
                       overrides=ov, n_resamples=200, progress=progress)
             rows += _episode_rows(d, cell)
+            for law in laws if tuning else ():
+                rec = tuning[(cell.robot, law)]
+                dt = folder / "cells-tuned" / cell.name / law
+                run_study(cell.scenario, [law], n, seed, cell.perturb, dt, jobs, sched,
+                          overrides={**ov, **rec["overrides"]}, n_resamples=200,
+                          progress=progress)
+                rows += _episode_rows(dt, cell, "tuned")
             cell_info.append({"cell": cell.name, "robot": cell.robot,
                               "condition": cell.condition, "scenario": cell.scenario,
                               "overrides": ov, "perturb": list(cell.perturb),
                               "summary": f"cells/{cell.name}/summary.json"})
     finally:
         sched.close()
-    table = cell_table(rows, seed=seed, n_resamples=n_resamples)
-    ranked = scores(rows, seed=seed, n_resamples=n_resamples)
-    res = {"policy": "default", "policies_built": list(POLICIES), "metric": METRIC,
+    built = [p for p in POLICIES if p == "default" or tuning]
+    table, ranked = [], []
+    for pol in built:
+        sub = [r for r in rows if r["policy"] == pol]
+        table += [{"policy": pol, **r} for r in cell_table(sub, seed=seed,
+                                                          n_resamples=n_resamples)]
+        ranked += [{"policy": pol, **r} for r in scores(sub, seed=seed,
+                                                       n_resamples=n_resamples)]
+    from bench.leaderboard.tuned import EPISODES_PER_TRIAL, TUNING_METRIC, tuning_seed
+
+    res = {"policy": "default", "policies_built": built, "metric": METRIC,
            "reference": REFERENCE, "n_episodes": n, "seed": seed, "laws": laws,
            "external": list(extra), "cells": cell_info,
            "skipped": [{"robot": r, "condition": c, "reason": why} for r, c, why in skipped],
            "scores": ranked, "table": table, "wall_time_s": time.perf_counter() - t0,
+           "tuning": None if not tuning else {
+               "trials": tune_trials, "episodes_per_trial": EPISODES_PER_TRIAL,
+               "metric": TUNING_METRIC, "seed": tuning_seed(seed), "wall_time_s": t_tune,
+               "studies": [{"robot": r, **v} for (r, _), v in tuning.items()]},
            "versions": versions()}
+    from bench.leaderboard.figure import score_figure
+    from bench.leaderboard.page import chapter, html_page
+
+    res["figure"] = score_figure(res, folder / "scores.png").name
     write_json(folder / "leaderboard.json", res)
     (folder / "leaderboard.csv").write_text(_csv(table, cell_info))
     (folder / "scores.csv").write_text(_csv_rows(ranked))
-    from bench.leaderboard.page import chapter, html_page
-
     (folder / "leaderboard.md").write_text(chapter(res))
     (folder / "index.html").write_text(html_page(res))
     return res
@@ -152,6 +190,6 @@ def _csv_rows(rows: list[dict[str, Any]]) -> str:
 def _csv(table: list[dict[str, Any]], info: list[dict[str, Any]]) -> str:
     """The tidy table: robot, condition and policy beside each (cell, law) row."""
     by = {i["cell"]: i for i in info}
-    rows = [{"policy": "default", "robot": by[r["cell"]]["robot"],
+    rows = [{"policy": r["policy"], "robot": by[r["cell"]]["robot"],
              "condition": by[r["cell"]]["condition"], **r} for r in table]
     return _csv_rows(rows)

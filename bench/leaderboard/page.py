@@ -46,28 +46,57 @@ def _flags(s: dict[str, Any]) -> str:
     return f"{s['n_diverged']} / {s['n_saturated']} / {s['n_missing']}"
 
 
+def _policy_text(res: dict[str, Any]) -> str:
+    """What the gain policies are, with the tuned policy's budget and seeds."""
+    t = res.get("tuning")
+    text = ("Gain policies: **default** (each law's documented default gains)")
+    if not t:
+        return text + "; the equal-budget tuned policy was not run (`--tune-trials`)."
+    return text + (
+        f" and **tuned**: every law's gains tuned per robot with the same budget, "
+        f"{t['trials']} seeded Optuna trials of {t['episodes_per_trial']} episode each "
+        f"(`{t['metric']}` on the robot's nominal cell; trial 0 = the defaults), on the "
+        f"tuning episode drawn from seed {t['seed']} (none of the evaluation episodes, seed "
+        f"{res['seed']}), then fixed in every cell of that robot (docs/leaderboard.md).")
+
+
 def chapter(res: dict[str, Any]) -> str:
-    """The report's leaderboard chapter: score, conditions, seeds, gain policy, ranking."""
+    """The report's leaderboard chapter: score, conditions, seeds, gain policies, ranking."""
     lines = [
         "# Leaderboard", "",
         f"Every law on every robot under the standard conditions, {res['n_episodes']} paired "
         f"Monte Carlo episodes per cell (study seed {res['seed']}: episode i draws from "
-        f"(seed, i) alone, every law on the same draws). Gain policy: "
-        f"**{res['policy']}** (each law's documented default gains); the equal-budget tuned "
-        "policy is not built yet.", "",
+        f"(seed, i) alone, every law on the same draws). " + _policy_text(res), "",
         f"**Score**: the geometric mean over the cells of the ratio of a law's median "
         f"`{res['metric']}` to that of `{res['reference']}` (non-adaptive computed torque, "
-        "the controller's nominal model) in the same cell; below 1 is better. Its 95 % CI "
-        "resamples every cell's episodes (paired). A cell where the law diverged or met its "
-        "torque limit in any episode is counted (diverged / saturated / missing), never "
-        "scored; the ranking orders by that count, then by the score (docs/leaderboard.md).",
-        "", "| rank | law | score | 95 % CI | cells scored | diverged / saturated / missing |",
-        "|---:|---|---:|---|---:|---|"]
+        "the controller's nominal model, under the same policy) in the same cell; below 1 is "
+        "better. Its 95 % CI resamples every cell's episodes (paired). A cell where the law "
+        "diverged or met its torque limit in any episode is counted (diverged / saturated / "
+        "missing), never scored; the ranking orders by that count, then by the score "
+        "(docs/leaderboard.md).", ""]
+    if res.get("figure"):
+        lines += [f"![score with its 95 % CI per law and policy]({res['figure']})", ""]
+    lines += ["| policy | rank | law | score | 95 % CI | cells scored | "
+              "diverged / saturated / missing |", "|---|---:|---|---:|---|---:|---|"]
     ext = set(res.get("external", ()))
     for s in res["scores"]:
         name = s["controller"] + (" (yours)" if s["controller"] in ext else "")
-        lines.append(f"| {s['rank']} | {name} | {_g(s['score'])} | "
-                     f"{_ci(s['ci_low'], s['ci_high'])} | {s['n_scored']} | {_flags(s)} |")
+        lines.append(f"| {s.get('policy', 'default')} | {s['rank']} | {name} | "
+                     f"{_g(s['score'])} | {_ci(s['ci_low'], s['ci_high'])} | {s['n_scored']} | "
+                     f"{_flags(s)} |")
+    t = res.get("tuning")
+    if t:
+        lines += ["", f"## Tuning ({t['wall_time_s']:.0f} s)", "",
+                  "| robot | law | tuned | error, defaults | error, best | best trial | "
+                  "complete / diverged / failed |", "|---|---|---|---:|---:|---:|---|"]
+        for st in t["studies"]:
+            if not st["tuned"]:
+                lines.append(f"| {st['robot']} | {st['law']} | no ({st['why']}) | | | | |")
+                continue
+            c = st["counts"]
+            lines.append(f"| {st['robot']} | {st['law']} | yes | {_g(st['default_value'])} | "
+                         f"{_g(st['best_value'])} | {st['best_trial']} | {c['complete']} / "
+                         f"{c['diverged']} / {c['failed']} |")
     lines += ["", "## Conditions", ""]
     for c in CONDITIONS:
         lines.append(f"- **{c.name}**: {c.description}")
@@ -103,7 +132,7 @@ def _table(cls: str, head: list[str], rows: list[str]) -> str:
 def html_page(res: dict[str, Any]) -> str:
     """The leaderboard page (self-contained; sortable tables; cells link to their runs)."""
     ext = set(res.get("external", ()))
-    ranking = [_row([(str(s["rank"]), s["rank"]),
+    ranking = [_row([(escape(s.get("policy", "default")), None), (str(s["rank"]), s["rank"]),
                      (escape(s["controller"]) + (" (yours)" if s["controller"] in ext else ""),
                       s["controller"]),
                      (_g(s["score"]), "" if s["score"] is None else s["score"]),
@@ -115,8 +144,11 @@ def html_page(res: dict[str, Any]) -> str:
     cells = []
     for r in res["table"]:
         c = info[r["cell"]]
-        link = f'<a href="{escape(c["summary"])}">{escape(r["cell"])}</a>'
-        cells.append(_row([(escape(c["robot"]), None), (escape(c["condition"]), None),
+        pol = r.get("policy", "default")
+        href = c["summary"] if pol == "default" else \
+            f"cells-tuned/{r['cell']}/{r['controller']}/summary.json"
+        link = f'<a href="{escape(href)}">{escape(r["cell"])}</a>'
+        cells.append(_row([(escape(pol), None), (escape(c["robot"]), None), (escape(c["condition"]), None),
                            (escape(r["controller"]), None), (r["status"], None),
                            (_g(r["median"]), "" if r["median"] is None else r["median"]),
                            (_ci(r["ci_low"], r["ci_high"]), None),
@@ -128,13 +160,17 @@ def html_page(res: dict[str, Any]) -> str:
         "margin:1em 0}th,td{border:1px solid #ccc;padding:2px 8px}th{cursor:pointer;"
         "background:#eee}td[data-v]{text-align:right}</style></head><body>",
         "<h1>Leaderboard</h1>",
-        f"<p>{res['n_episodes']} paired episodes per cell, seed {res['seed']}, gain policy "
-        f"{escape(res['policy'])}. Score: geometric mean over cells of the median "
+        f"<p>{res['n_episodes']} paired episodes per cell, seed {res['seed']}, gain "
+        f"policies {escape(', '.join(res.get('policies_built', ['default'])))}. Score: "
+        "geometric mean over cells of the median "
         f"{escape(res['metric'])} relative to {escape(res['reference'])}; flagged cells "
         "(diverged, saturated) are counted, not scored. Click a header to sort.</p>",
-        _table("ranking", ["rank", "law", "score", "95 % CI", "cells scored", "diverged",
+        f"<p>{escape(_policy_text(res).replace('**', '').replace('`', ''))}</p>",
+        *([f'<img src="{escape(res["figure"])}" alt="score with its 95 % CI per law">']
+          if res.get("figure") else []),
+        _table("ranking", ["policy", "rank", "law", "score", "95 % CI", "cells scored", "diverged",
                            "saturated"], ranking),
         "<h2>Cells</h2>",
-        _table("cells", ["robot", "condition", "law", "status", "median", "95 % CI", "n",
+        _table("cells", ["policy", "robot", "condition", "law", "status", "median", "95 % CI", "n",
                          "runs"], cells),
         f"<script>{SORT_JS}</script>", "</body></html>", ""])

@@ -1,0 +1,53 @@
+"""The leaderboard's figure: every law's score with its 95 % CI, one marker per gain policy.
+
+Laws are sorted by their default-policy rank (best at the top); the reference's score is 1 by
+definition (the dashed line); a law without a score (every cell flagged) is left out and its
+name says so. Log axis: the score is a geometric mean of ratios.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+#: marker and offset of each policy
+STYLE = {"default": ("o", -0.15), "tuned": ("s", 0.15)}
+
+
+def score_figure(res: dict[str, Any], path: Path) -> Path:
+    """Write the figure to ``path`` (PNG) and return it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    by = {(s.get("policy", "default"), s["controller"]): s for s in res["scores"]}
+    order = [s["controller"] for s in res["scores"] if s.get("policy", "default") == "default"]
+    fig, ax = plt.subplots(figsize=(6.5, 0.32 * len(order) + 1.2))
+    for pol in res.get("policies_built", ["default"]):
+        marker, dy = STYLE.get(pol, ("^", 0.0))
+        ys, xs, lo, hi = [], [], [], []
+        for k, law in enumerate(order):
+            s = by.get((pol, law))
+            if s is None or s["score"] is None:
+                continue
+            ys.append(k + dy)
+            xs.append(s["score"])
+            lo.append(s["score"] - (s["ci_low"] if s["ci_low"] is not None else s["score"]))
+            hi.append((s["ci_high"] if s["ci_high"] is not None else s["score"]) - s["score"])
+        ax.errorbar(xs, ys, xerr=[lo, hi], fmt=marker, capsize=2, label=pol)
+    labels = []
+    for law in order:
+        s = by[("default", law)]
+        n_flag = s["n_diverged"] + s["n_saturated"] + s["n_missing"]
+        labels.append(law + (f" ({n_flag} flagged)" if n_flag else ""))
+    ax.set_yticks(range(len(order)), labels)
+    ax.invert_yaxis()
+    ax.axvline(1.0, ls="--", c="0.5", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_xlabel(f"score (median {res['metric']} / {res['reference']}'s, geometric mean)")
+    ax.legend(title="gain policy", fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,101 @@
+"""The leaderboard's second gain policy: every law tuned with the same budget.
+
+Per robot and law, one seeded Optuna study of :mod:`bench.studies.optimize` (the search space
+of :mod:`bench.studies.optimize_space`: one factor per tunable gain, trial 0 = the default
+gains) on the robot's nominal cell, minimising the leaderboard's error (``rms_error_after_1s``,
+whose root-sum-square over the axes is :math:`\\sqrt n` times the cell metric
+``rms_error_after_1s_total``: the same order). The budget is the same for every law and robot:
+
+- ``trials`` trials (``make bench``: :data:`BENCH_TRIALS`, ``make bench-mc``: :data:`MC_TRIALS`),
+- :data:`EPISODES_PER_TRIAL` episode per trial: the plant of **tuning episode 0**, drawn like
+  the cells' episodes (the robot's draw, e.g. each mass ±10 %) but from the tuning seed
+  :func:`tuning_seed` (``seed + 1``), so it is none of the evaluation episodes
+  (``SeedSequence([seed, i])``, i < N): the laws are not tuned on the episodes that rank them.
+
+The best trial's gains (never worse than the defaults on the tuning episode, trial 0 being
+the defaults) are then fixed in every cell of that robot (:func:`tuned_overrides`). A law that
+declares no tunable gain keeps its defaults (``tuned: false`` in the record).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from bench.errors import ConfigError, OutOfRangeError
+
+#: the objective of the studies (per axis; its root-sum-square ranks like the cell metric)
+TUNING_METRIC = "rms_error_after_1s"
+#: trials per law and robot at ``make bench`` size (all random start-up trials: see below)
+BENCH_TRIALS = 4
+#: trials per law and robot of ``make bench-mc`` (the fair-tuning budget of ``make bench``)
+MC_TRIALS = 16
+#: episodes per trial (one drawn plant: the tuning episode)
+EPISODES_PER_TRIAL = 1
+
+
+def tuning_seed(seed: int) -> int:
+    """The seed of the tuning episode's draw and of the sampler (the evaluation's + 1)."""
+    return int(seed) + 1
+
+
+def problem(robot: Any, law: str, seed: int, trials: int,
+            overrides: dict[str, Any] | None = None) -> Any:
+    """The study of ``law`` on ``robot``'s nominal cell and tuning episode, or None when the
+    law declares no gain this run uses (it keeps its defaults).
+
+    Raises:
+        OutOfRangeError: a budget outside [1, MAX_TRIALS].
+    """
+    from bench.mc.study import episode_specs
+    from bench.studies.optimize_space import MAX_TRIALS, Problem, search_space
+
+    if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_TRIALS:
+        raise OutOfRangeError("--tune-trials", trials, f"an integer in [1, {MAX_TRIALS}]")
+    base = {**robot.overrides, **(overrides or {})}
+    spec = episode_specs(robot.scenario, [law], [0], tuning_seed(seed), list(robot.perturb),
+                         base)[0]
+    prob = Problem(robot.scenario, law, TUNING_METRIC, tuning_seed(seed), trials,
+                   spec["overrides"])
+    try:
+        search_space(prob)
+    except ConfigError as e:
+        if "declares no tunable gain" in str(e):
+            return None
+        raise
+    return prob
+
+
+def tune(folder: Path, robots: list[Any], laws: list[str], seed: int, trials: int,
+         jobs: int, overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
+    """Run (or resume) every study into ``folder`` (``tuning/``, ``runs/``); returns per
+    (robot, law) the record :func:`record` makes."""
+    from bench.pipeline.lock import FolderLock
+    from bench.pipeline.pool import job_runner
+    from bench.studies.optimize import optimize_many
+
+    probs = {(r.name, law): problem(r, law, seed, trials, overrides)
+             for r in robots for law in laws}
+    todo = [(k, p) for k, p in probs.items() if p is not None]
+    with FolderLock(folder) as lock:
+        res = optimize_many([p for _, p in todo], folder, job_runner(folder, jobs, True,
+                                                                     lock=lock))
+    done = dict(zip([k for k, _ in todo], res, strict=True))
+    return {k: record(k[1], p, done.get(k)) for k, p in probs.items()}
+
+
+def record(law: str, prob: Any, res: dict[str, Any] | None) -> dict[str, Any]:
+    """What a cell needs (``overrides``: the tuned gains and the keys every trial shared) and
+    what the report states (budget, default and best value, counts)."""
+    if prob is None or res is None or res["best"] is None:
+        return {"law": law, "tuned": False, "overrides": {},
+                "why": "no tunable gain" if prob is None else "no complete trial"}
+    from bench.studies.optimize_space import search_space
+
+    _, fixed = search_space(prob)
+    shared = {k: v for k, v in fixed.items() if k not in prob.extra}  # not the draw's keys
+    gains = {f"{law}.{k}": v for k, v in res["best"]["gains"].items()}
+    return {"law": law, "tuned": True, "overrides": {**shared, **gains},
+            "trials": prob.n_trials, "sampler_seed": prob.seed, "scenario": prob.scenario,
+            "default_value": res["printed"]["value"], "best_value": res["best"]["value"],
+            "best_trial": res["best"]["number"], "counts": res["counts"]}
