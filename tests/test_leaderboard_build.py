@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from bench.cli.main import main
+from bench.errors import ConfigError
 from bench.experiments.scenarios import get_scenario
 from bench.leaderboard.build import build
 from bench.leaderboard.conditions import CONDITIONS, ROBOTS, cells
@@ -123,9 +124,15 @@ def test_the_tuned_policy_has_an_equal_budget_on_a_disjoint_episode(tmp_path: Pa
     import pyarrow.parquet as pq
 
     from bench.leaderboard.tuned import problem, tuning_seed
+    from bench.pipeline.lock import FolderLock
+    from bench.pipeline.pool import job_runner
 
     kw = {**KW, "n": 2, "controllers": ["pd"], "conditions": ["nominal"]}
-    res = build(tmp_path, jobs=1, tune_trials=2, **kw)
+    with pytest.raises(ConfigError, match="needs a runner"):
+        build(tmp_path, jobs=1, tune_trials=2, **kw)
+    with FolderLock(tmp_path) as lock:
+        res = build(tmp_path, jobs=1, tune_trials=2,
+                    runner=job_runner(tmp_path, 1, True, lock=lock), **kw)
     t = res["tuning"]
     assert res["policies_built"] == ["default", "tuned"]
     assert t["seed"] == tuning_seed(KW["seed"]) != KW["seed"] and t["trials"] == 2

@@ -66,10 +66,21 @@ def leaderboard_command(args: argparse.Namespace) -> int:
             raise OutOfRangeError("--duration", args.duration,
                                   "> 1 s (the score is the RMS error after 1 s)")
         ov["duration"] = args.duration
-    res = build(args.out, n=args.episodes, seed=args.seed, jobs=args.jobs,
-                controllers=args.law, extra=extra, robots=args.robot,
-                conditions=args.condition, overrides=ov,
-                progress=not args.quiet and sys.stderr.isatty(), tune_trials=args.tune_trials)
+    kw = {"n": args.episodes, "seed": args.seed, "jobs": args.jobs, "controllers": args.law,
+          "extra": extra, "robots": args.robot, "conditions": args.condition, "overrides": ov,
+          "progress": not args.quiet and sys.stderr.isatty()}
+    if args.tune_trials is None:
+        res = build(args.out, **kw)
+    else:  # the tuning trials run like every run, into the folder it holds (its lock)
+        from pathlib import Path
+
+        from bench.pipeline.lock import FolderLock
+        from bench.pipeline.pool import job_runner
+
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        with FolderLock(Path(args.out)) as lock:
+            res = build(args.out, tune_trials=args.tune_trials, runner=job_runner(
+                Path(args.out), args.jobs, True, lock=lock), **kw)
     mine = set(extra)
     print(f"{'policy':<8} {'rank':>4}  {'law':<22} {'score':>8}  {'95 % CI':<20} scored  "
           f"div/sat/miss")

@@ -76,7 +76,8 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
           controllers: Sequence[str] | None = None, extra: Sequence[str] = (),
           robots: list[str] | None = None, conditions: list[str] | None = None,
           overrides: dict[str, Any] | None = None, n_resamples: int = 2000,
-          progress: bool = False, tune_trials: int | None = None) -> dict[str, Any]:
+          progress: bool = False, tune_trials: int | None = None,
+          runner: Any = None) -> dict[str, Any]:
     """Run (or resume) the leaderboard into ``out``; returns ``leaderboard.json``'s content.
 
     Args:
@@ -92,6 +93,8 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
         progress: progress bars.
         tune_trials: the tuned policy's budget per law and robot (trials of one episode;
             None: the default policy only).
+        runner: the tuning trials' :class:`~bench.studies.registry.Runner` into ``out``
+            (needed with ``tune_trials``; the CLI passes ``bench.pipeline.pool.job_runner``).
 
     Raises:
         ConfigError: a bad size, law list, robot, condition, key or budget.
@@ -115,12 +118,15 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
     t0 = time.perf_counter()
     tuning: dict[tuple[str, str], Any] = {}
     if tune_trials is not None:
+        if runner is None:
+            raise ConfigError("leaderboard: the tuned policy needs a runner of the tuning "
+                              "trials (python -m bench leaderboard --tune-trials passes one)")
         from bench.leaderboard.conditions import ROBOTS
         from bench.leaderboard.tuned import tune
 
         used = {c.robot for c in todo}
         tuning = tune(folder, [r for r in ROBOTS if r.name in used], laws, seed, tune_trials,
-                      jobs, overrides)
+                      runner, overrides)
     t_tune = time.perf_counter() - t0
     sched = get_scheduler(None, jobs)
     try:

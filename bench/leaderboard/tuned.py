@@ -67,19 +67,17 @@ def problem(robot: Any, law: str, seed: int, trials: int,
 
 
 def tune(folder: Path, robots: list[Any], laws: list[str], seed: int, trials: int,
-         jobs: int, overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
-    """Run (or resume) every study into ``folder`` (``tuning/``, ``runs/``); returns per
-    (robot, law) the record :func:`record` makes."""
-    from bench.pipeline.lock import FolderLock
-    from bench.pipeline.pool import job_runner
+         runner: Any, overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
+    """Run (or resume) every study into ``folder`` (``tuning/``, ``runs/``) through ``runner``
+    (a :class:`~bench.studies.registry.Runner` running into ``folder``, holding its lock: the
+    caller's, e.g. ``bench.pipeline.pool.job_runner``); returns per (robot, law) the record
+    :func:`record` makes."""
     from bench.studies.optimize import optimize_many
 
     probs = {(r.name, law): problem(r, law, seed, trials, overrides)
              for r in robots for law in laws}
     todo = [(k, p) for k, p in probs.items() if p is not None]
-    with FolderLock(folder) as lock:
-        res = optimize_many([p for _, p in todo], folder, job_runner(folder, jobs, True,
-                                                                     lock=lock))
+    res = optimize_many([p for _, p in todo], folder, runner)
     done = dict(zip([k for k, _ in todo], res, strict=True))
     return {k: record(k[1], p, done.get(k)) for k, p in probs.items()}
 
