@@ -4,7 +4,8 @@ Each cell is a paired Monte Carlo study (:mod:`bench.leaderboard.build`); ``--co
 FILE.py:CLASS`` (repeatable) enters a law from outside the package, which runs the same
 episodes (the same seeds and draws) as the built-in laws and is ranked among them. Writes
 ``OUT/leaderboard.csv``, ``scores.csv``, ``leaderboard.json``, ``leaderboard.md`` and
-``index.html``; prints the ranking.
+``index.html`` (``--tune-trials``: the tuned gain policy too; ``--report DIR``: the chapter
+added to DIR's report); prints the ranking.
 """
 
 from __future__ import annotations
@@ -43,6 +44,9 @@ def add_parser(sub: Any, positive_int: Any) -> None:
                     help="also the tuned gain policy: every law tuned per robot with T "
                          "Optuna trials of one episode (the same for all; make bench: 4, "
                          "make bench-mc: 16; default: the default gains only)")
+    lb.add_argument("--report", metavar="DIR",
+                    help="add the leaderboard chapter to DIR's report.md and report.html "
+                         "(a results folder the suite wrote; make bench: results)")
     lb.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                     help="worker processes (the tables do not depend on it; default: 1)")
     lb.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -53,13 +57,19 @@ def leaderboard_command(args: argparse.Namespace) -> int:
     import sys
 
     import controllers
-    from bench.errors import OutOfRangeError
+    from bench.errors import ConfigError, OutOfRangeError
     from bench.leaderboard.build import build
     from bench.leaderboard.page import _ci, _g
 
     extra = [controllers.get(c).name for c in (args.controller or [])]
     for c in args.law or []:
         controllers.get(c)
+    if args.report is not None:
+        from pathlib import Path
+
+        if not (Path(args.report) / "report.md").is_file():  # before any run
+            raise ConfigError(f"--report {args.report}: no report.md there (python -m bench "
+                              f"suite writes it)")
     ov = {}
     if args.duration is not None:
         if not args.duration > 1.0:
@@ -81,6 +91,10 @@ def leaderboard_command(args: argparse.Namespace) -> int:
         with FolderLock(Path(args.out)) as lock:
             res = build(args.out, tune_trials=args.tune_trials, runner=job_runner(
                 Path(args.out), args.jobs, True, lock=lock), **kw)
+    if args.report is not None:
+        from bench.leaderboard.attach import attach
+
+        attach(args.report, args.out, res)
     mine = set(extra)
     print(f"{'policy':<8} {'rank':>4}  {'law':<22} {'score':>8}  {'95 % CI':<20} scored  "
           f"div/sat/miss")
