@@ -32,6 +32,9 @@ lock:
 
 bench: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT)
+	@# the leaderboard at make bench size, both gain policies, its chapter into the report
+	@# (its cells, N and tuning budget keep it under a fifth of make bench: docs/leaderboard.md)
+	$(BIN)/python -m bench leaderboard --episodes 2 --tune-trials 4 --robot rt --condition nominal --condition delay --duration 2 --jobs $(JOBS) --out $(OUT)/leaderboard --report $(OUT) --quiet
 	@# the arms chapter's videos (headless EGL, with progress; skipped with one line where EGL is missing)
 	MUJOCO_GL=egl $(BIN)/python -m bench video puma-payload --controller kelly --compare slotine_li --out $(OUT)/videos/puma-payload.mp4 || echo "arm videos skipped"
 	MUJOCO_GL=egl $(BIN)/python -m bench video panda-payload --controller kelly --compare slotine_li --out $(OUT)/videos/panda-payload.mp4 || echo "arm videos skipped"
@@ -40,8 +43,9 @@ bench: $(STAMP)
 # episodes per run; the finished episodes of `make bench` are reused)
 bench-mc: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT) --mc 200
-	@# the leaderboard at N = 32 paired episodes per cell (docs/leaderboard.md)
-	$(BIN)/python -m bench leaderboard --episodes 32 --jobs $(JOBS) --out $(OUT)/leaderboard --quiet
+	@# the leaderboard at N = 32 paired episodes per cell, every cell, both gain policies
+	@# (16 tuning trials per law and robot; docs/leaderboard.md), its chapter into the report
+	$(BIN)/python -m bench leaderboard --episodes 32 --tune-trials 16 --jobs $(JOBS) --out $(OUT)/leaderboard-mc --report $(OUT) --quiet
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
