@@ -47,3 +47,14 @@ def test_the_chapter_goes_in_once_with_relative_paths(tmp_path: Path) -> None:
 def test_a_folder_without_a_report_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"^--report .*: no report.md there"):
         attach(tmp_path, tmp_path / "leaderboard", _res(1.0))
+
+
+def test_the_cli_refuses_a_report_folder_without_a_report_before_any_run(tmp_path: Path,
+                                                                          capsys) -> None:
+    from bench.cli.main import main
+
+    code = main(["leaderboard", "--out", str(tmp_path / "b"), "--robot", "rt", "--quiet",
+                 "--report", str(tmp_path)])
+    assert code == 2
+    assert "no report.md there" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()  # nothing ran
