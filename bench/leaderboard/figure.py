@@ -45,7 +45,8 @@ def score_figure(res: dict[str, Any], path: Path) -> Path:
     ax.invert_yaxis()
     ax.axvline(1.0, ls="--", c="0.5", lw=0.8)
     ax.set_xscale("log")
-    ax.set_xlabel(f"score (median {res['metric']} / {res['reference']}'s, geometric mean)")
+    ax.set_xlabel(f"score: median {res['metric']} / {res['reference']}'s\n"
+                  "(geometric mean over the clean cells; below 1 is better)")
     ax.legend(title="gain policy", fontsize="small")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
