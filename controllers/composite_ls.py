@@ -63,7 +63,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -134,7 +134,8 @@ class CompositeLS(Composite):
         P = self.gain(x)
         theta_dot = -mv(P, dot(s, Y) + dot(self.kappa_kd * eps, W))
         P_dot = self.forgetting(P)[..., None] * P
-        k = robust.dead_zone_factor(self, s) if self.robust_on and self._rb_dz else None
+        rb: Any = self  # the arrays controllers.robust.setup set
+        k = robust.dead_zone_factor(self, s) if self.robust_on and rb._rb_dz else None
         if k is None:  # the law's own summation order (off: the unmodified law, bit for bit)
             for term in self._information(P, W):
                 P_dot = P_dot - term
@@ -160,14 +161,15 @@ class CompositeLS(Composite):
     def _robust(self, P: Array, theta: Array, s: Array, f: Array) -> tuple[Array, Array]:
         """The leakage and the projection in their least-squares forms (module docstring): the
         update, and whether the projection acts (per episode)."""
-        if self._rb_leak:
+        rb: Any = self  # the arrays controllers.robust.setup set
+        if rb._rb_leak:
             rate = self._ls_sigma
-            if self._rb_emod:
+            if rb._rb_emod:
                 rate = rate + self._ls_nu * robust._norm(s)
-            f = f - mv(P, rate * (theta - self._rb_center))
+            f = f - mv(P, rate * (theta - rb._rb_center))
         hold = np.zeros(f.shape[:-1], dtype=bool)
-        if self._rb_proj:
-            lo, hi = self._rb_lo, self._rb_hi
+        if rb._rb_proj:
+            lo, hi = rb._rb_lo, rb._rb_hi
             out = ((theta >= hi) & (f > 0)) | ((theta <= lo) & (f < 0))
             hold = np.any(out, axis=-1)
             if np.any(hold):  # v = f − P_{:A} P_AA⁻¹ f_A: y solves (M P M + I − M) y = M f
