@@ -64,7 +64,8 @@ def chapter(res: dict[str, Any]) -> str:
     """The report's leaderboard chapter: score, conditions, seeds, gain policies, ranking."""
     lines = [
         "# Leaderboard", "",
-        f"Every law on every robot under the standard conditions, {res['n_episodes']} paired "
+        f"Every law on {len(res['cells'])} cells (robot × standard condition, listed below; "
+        f"`make bench-mc` runs all of them), {res['n_episodes']} paired "
         f"Monte Carlo episodes per cell (study seed {res['seed']}: episode i draws from "
         f"(seed, i) alone, every law on the same draws). " + _policy_text(res), "",
         f"**Score**: the geometric mean over the cells of the ratio of a law's median "
