@@ -34,13 +34,17 @@ lock:
 # and two arm videos cost about a minute of rendering): `make video` renders them when asked
 bench: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT)
+	@# the leaderboard at make bench size, both gain policies, its chapter into the report
+	@# (its cells, N and tuning budget keep it under a fifth of make bench: docs/leaderboard.md)
+	$(BIN)/python -m bench leaderboard --episodes 2 --tune-trials 4 --robot rt --condition nominal --condition delay --duration 2 --jobs $(JOBS) --out $(OUT)/leaderboard --report $(OUT) --quiet
 
 # the whole benchmark with the claims' robustness study at full size (N = 200 perturbed
 # episodes per run; the finished episodes of `make bench` are reused)
 bench-mc: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT) --mc 200
-	@# the leaderboard at N = 32 paired episodes per cell (docs/leaderboard.md)
-	$(BIN)/python -m bench leaderboard --episodes 32 --jobs $(JOBS) --out $(OUT)/leaderboard --quiet
+	@# the leaderboard at N = 32 paired episodes per cell, every cell, both gain policies
+	@# (16 tuning trials per law and robot; docs/leaderboard.md), its chapter into the report
+	$(BIN)/python -m bench leaderboard --episodes 32 --tune-trials 16 --jobs $(JOBS) --out $(OUT)/leaderboard-mc --report $(OUT) --quiet
 
 # the tests on $(JOBS) worker processes (pytest-xdist), one test file per worker at a time so that a
 # file's module fixtures run once; TEST_JOBS=0 runs them in this process

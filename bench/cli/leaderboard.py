@@ -4,7 +4,8 @@ Each cell is a paired Monte Carlo study (:mod:`bench.leaderboard.build`); ``--co
 FILE.py:CLASS`` (repeatable) enters a law from outside the package, which runs the same
 episodes (the same seeds and draws) as the built-in laws and is ranked among them. Writes
 ``OUT/leaderboard.csv``, ``scores.csv``, ``leaderboard.json``, ``leaderboard.md`` and
-``index.html``; prints the ranking.
+``index.html`` (``--tune-trials``: the tuned gain policy too; ``--report DIR``: the chapter
+added to DIR's report); prints the ranking.
 """
 
 from __future__ import annotations
@@ -39,6 +40,13 @@ def add_parser(sub: Any, positive_int: Any) -> None:
                          "torque-limit, sensors, delay (repeatable)")
     lb.add_argument("--duration", type=float, metavar="S",
                     help="episode length of every cell [s] (default: each robot's)")
+    lb.add_argument("--tune-trials", type=positive_int, metavar="T",
+                    help="also the tuned gain policy: every law tuned per robot with T "
+                         "Optuna trials of one episode (the same for all; make bench: 4, "
+                         "make bench-mc: 16; default: the default gains only)")
+    lb.add_argument("--report", metavar="DIR",
+                    help="add the leaderboard chapter to DIR's report.md and report.html "
+                         "(a results folder the suite wrote; make bench: results)")
     lb.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                     help="worker processes (the tables do not depend on it; default: 1)")
     lb.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -49,30 +57,53 @@ def leaderboard_command(args: argparse.Namespace) -> int:
     import sys
 
     import controllers
-    from bench.errors import OutOfRangeError
+    from bench.errors import ConfigError, OutOfRangeError
     from bench.leaderboard.build import build
     from bench.leaderboard.page import _ci, _g
 
     extra = [controllers.get(c).name for c in (args.controller or [])]
     for c in args.law or []:
         controllers.get(c)
+    if args.report is not None:
+        from pathlib import Path
+
+        if not (Path(args.report) / "report.md").is_file():  # before any run
+            raise ConfigError(f"--report {args.report}: no report.md there (python -m bench "
+                              f"suite writes it)")
     ov = {}
     if args.duration is not None:
         if not args.duration > 1.0:
             raise OutOfRangeError("--duration", args.duration,
                                   "> 1 s (the score is the RMS error after 1 s)")
         ov["duration"] = args.duration
-    res = build(args.out, n=args.episodes, seed=args.seed, jobs=args.jobs,
-                controllers=args.law, extra=extra, robots=args.robot,
-                conditions=args.condition, overrides=ov,
-                progress=not args.quiet and sys.stderr.isatty())
+    kw = {"n": args.episodes, "seed": args.seed, "jobs": args.jobs, "controllers": args.law,
+          "extra": extra, "robots": args.robot, "conditions": args.condition, "overrides": ov,
+          "progress": not args.quiet and sys.stderr.isatty()}
+    if args.tune_trials is None:
+        res = build(args.out, **kw)
+    else:  # the tuning trials run like every run, into the folder it holds (its lock)
+        from pathlib import Path
+
+        from bench.pipeline.lock import FolderLock
+        from bench.pipeline.pool import job_runner
+
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        with FolderLock(Path(args.out)) as lock:
+            res = build(args.out, tune_trials=args.tune_trials, runner=job_runner(
+                Path(args.out), args.jobs, True, lock=lock), **kw)
+    if args.report is not None:
+        from bench.leaderboard.attach import attach
+
+        attach(args.report, args.out, res)
     mine = set(extra)
-    print(f"{'rank':>4}  {'law':<22} {'score':>8}  {'95 % CI':<20} scored  div/sat/miss")
+    print(f"{'policy':<8} {'rank':>4}  {'law':<22} {'score':>8}  {'95 % CI':<20} scored  "
+          f"div/sat/miss")
     for s in res["scores"]:
         name = s["controller"] + (" *" if s["controller"] in mine else "")
-        print(f"{s['rank']:>4}  {name:<22} {_g(s['score']):>8}  "
+        print(f"{s['policy']:<8} {s['rank']:>4}  {name:<22} {_g(s['score']):>8}  "
               f"{_ci(s['ci_low'], s['ci_high']):<20} {s['n_scored']:>6}  "
               f"{s['n_diverged']}/{s['n_saturated']}/{s['n_missing']}")
-    print(f"{len(res['cells'])} cells x {res['n_episodes']} episodes, seed {res['seed']}; "
+    print(f"{len(res['cells'])} cells x {res['n_episodes']} episodes, seed {res['seed']}, "
+          f"policies {', '.join(res['policies_built'])}; {res['wall_time_s']:.0f} s; "
           f"{args.out}/index.html")
     return 0
