@@ -21,8 +21,8 @@ SCENES = ("scene.xml", "scene_motor.xml", "scene_motor_friction.xml")
 
 
 def _load(scene: str, dt: float | None = None) -> mujoco.MjModel:
-    """The scene as the harness loads it (``load_model`` rescales the friction solref)."""
-    return load_model(RT_DIR / scene, 0.001 if dt is None else dt)
+    """The scene as the harness loads it (the friction's time constant fixed at the scene's)."""
+    return load_model(RT_DIR / scene, 0.001 if dt is None else dt, fixed_friction=True)
 
 
 def _index(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:

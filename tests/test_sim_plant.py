@@ -28,9 +28,42 @@ def test_shared_models_and_data_leave_no_trace():
         assert np.array_equal(getattr(first, key), getattr(again, key)), key
     assert cfg_a["xy_table.harmonic_friction"] > 0 and cfg_a["xy_table.motor_dynamics"]
     scene = MJCF_DIR / "xy_table" / SCENES[cfg_a["variant"]]
-    shared = shared_model(scene, cfg_a["physics_dt"], _with_motor_lag)
-    fresh = load_model(scene, cfg_a["physics_dt"], _with_motor_lag)
+    shared = shared_model(scene, cfg_a["physics_dt"], _with_motor_lag, True)
+    fresh = load_model(scene, cfg_a["physics_dt"], _with_motor_lag, fixed_friction=True)
     assert np.array_equal(shared.tendon_frictionloss, fresh.tendon_frictionloss)
+
+
+# --- the friction's time constant (engine notes M3, docs/convergence.md) -----------------
+def test_fixed_friction_keeps_the_authored_time_constant_at_every_step():
+    """``fixed_friction``: the scene's 2 ms at 1, 1/4 and 1/16 ms (one friction model);
+    tied (the default, the arms): 2 physics steps."""
+    from bench.errors import ConfigError
+    from bench.sim.plant import load_model
+
+    scene = MJCF_DIR / "xy_table" / "scene.xml"
+    for dt in (1e-3, 2.5e-4, 6.25e-5):
+        fixed, tied = load_model(scene, dt, fixed_friction=True), load_model(scene, dt)
+        fric = fixed.tendon_frictionloss > 0
+        assert fric.sum() == 3 and fixed.opt.timestep == tied.opt.timestep == dt
+        np.testing.assert_array_equal(fixed.tendon_solref_fri[fric, 0], 0.002)
+        np.testing.assert_allclose(tied.tendon_solref_fri[fric, 0], 2 * dt, rtol=1e-12)
+    # above half the time constant MuJoCo would clamp it to 2 steps: refused, not changed
+    with pytest.raises(ConfigError, match=r"physics_dt=0.002: scene.xml's friction time "
+                                          r"constant 0.002 s needs physics_dt <= 0.001 s"):
+        load_model(scene, 0.002, fixed_friction=True)
+    assert load_model(MJCF_DIR / "rt_robot" / "scene.xml", 0.002, fixed_friction=True)
+
+
+@pytest.mark.parametrize(("scenario", "tendons"), [("xy-sim", ("phi1", "phi2", "phi3")),
+                                                   ("rt-motor-friction", ("r_friction",))])
+def test_the_friction_plants_have_a_fixed_time_constant(scenario, tendons):
+    """The XY table's and the RT robot's plants load their friction with the scene's time
+    constant, whatever the step."""
+    for dt in (1e-3, 2.5e-4):
+        spec = get_scenario(scenario).effective({"physics_dt": dt}, "kelly")
+        m = spec.robot.built.plant().model
+        for t in tendons:
+            assert m.tendon_solref_fri[m.tendon(t).id, 0] == 0.002
 
 
 # --- scenes --------------------------------------------------------------------------------

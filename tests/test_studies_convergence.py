@@ -57,11 +57,13 @@ NOT_CONVERGED = "declared physics not converged (docs/convergence.md)"
 CASES = [
     pytest.param("rt-equivalent", "kelly", {}, id="3"),
     pytest.param("rt-motor", "kelly", {}, id="3-motor"),
-    pytest.param("xy-sim", "slotine_li", {}, id="4", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": implicitfast at 1 ms, errors ×1.9 (RK4 with "
-        "a fixed friction time constant: errors < 1 %, θ̂ drift 13 %)")),
+    # the friction's time constant fixed at the scene's 2 ms: rt-motor-friction converged at
+    # its RK4 1 ms (measured 2.1e-4), chapter 4 at RK4 0.25 ms (measured 9.4e-3)
+    pytest.param("rt-motor-friction", "slotine_li", {}, id="3-friction"),
+    pytest.param("xy-sim", "slotine_li", {}, id="4"),
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": quantised loop, θ̂ drift ×20")),
+        strict=True, reason=NOT_CONVERGED + ": quantised loop, θ̂ drift ×0.4–7 and errors "
+        "3–7 % on halving at every RK4 step to 1/16 ms, friction time constant fixed")),
     pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar",
                  marks=pytest.mark.xfail(strict=True, reason=NOT_CONVERGED
                                          + ": RK4 at 1 ms, high-frequency share 10 %")),
@@ -72,7 +74,8 @@ CASES = [
 @pytest.mark.parametrize(("scenario", "controller", "extra"), CASES)
 def test_declared_physics_is_converged(run_scenario, scenario, controller, extra) -> None:
     """The scenario's own integrator and step against half the step: every claim metric moves
-    by less than 1 % (measured: rt-equivalent 2e-9, rt-motor 1e-8, puma-nominal 1e-7)."""
+    by less than 1 % (measured: rt-equivalent 2e-9, rt-motor 1e-8, rt-motor-friction
+    2e-4, xy-sim 9e-3, puma-nominal 1e-7)."""
     from bench.evaluation.metrics import compute
     from bench.experiments.scenarios import get_scenario
 

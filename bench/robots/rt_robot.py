@@ -98,7 +98,7 @@ class RTRobotPlant(JointPlant):
             raise ConfigError(f"rt_robot.stribeck needs variant motor_friction (the Coulomb "
                               f"friction it shapes); got variant {variant}")
         super().__init__(MJCF_DIR / "rt_robot" / SCENES[variant], physics_dt, edit,
-                         private=stribeck is not None)
+                         private=stribeck is not None, fixed_friction=True)
         m = self.model
         jr, jphi = m.joint("r").id, m.joint("phi").id
         self.bind([m.jnt_qposadr[jr], m.jnt_qposadr[jphi]], [m.jnt_dofadr[jr], m.jnt_dofadr[jphi]])

@@ -78,7 +78,7 @@ class XYTablePlant(Plant):
         # position-dependent friction rewrites the model's friction loss each period: own copy
         varying = harmonic_friction > 0.0 or carriage_friction > 0.0
         super().__init__(MJCF_DIR / "xy_table" / SCENES[variant], physics_dt, edit,
-                         private=varying)
+                         private=varying, fixed_friction=True)
         r = np.array([self.p.r_x, self.p.r_y])
         self._s = r if self.linear else np.ones(2)  # controller coordinate per wheel angle
         self._r = r

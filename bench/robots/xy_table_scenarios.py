@@ -30,7 +30,11 @@ DRIVE_EFFECTS: tuple[Declaration, ...] = tuple(
 # Continuous-time simulations in the report: sampled at 1 ms here. Feedback on the weighted
 # mix W_m = 0.4 motor, W_e = 0.6 end effector (§4.2). Γ⁻¹ is tiny (van Gerwen), so the
 # estimates must start at the true values (100 %): Kelly's whole input is Φθ̂.
+# Physics: RK4 at 0.25 ms, the friction's time constant fixed at the scene's 2 ms (engine
+# notes M3): the cheapest converged setting (every claim metric < 1 % on halving; the scene's
+# implicitfast at 1 ms moved them by ×1.9; docs/convergence.md).
 _XY4 = {"robot": "xy_table", "duration": 4.0, "control_period": 0.001, "units": "native",
+        "integrator": "rk4", "physics_dt": 0.00025,
         "weight_ee": 0.6, "theta0_fraction": 1.0, "kv": 20.0, "kp": 100.0,
         "kd": [23.4e-2, 2.80e-2], "Lambda": 5.0, "lambda": 10.0}
 CHAPTER_4: tuple[Declaration, ...] = (

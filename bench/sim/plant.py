@@ -34,12 +34,18 @@ INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "rk4": mujoco.mjtInteg
 
 
 def load_model(
-    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None
+    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None,
+    fixed_friction: bool = False,
 ) -> mujoco.MjModel:
     """Compile ``scene`` (optionally edited through ``MjSpec``) and set the physics step.
 
-    Friction-loss time constants authored as ``2 * timestep`` (engine notes M3) are
-    rescaled to ``2 * physics_dt`` so that the friction stays as stiff as the step allows.
+    A friction loss is a soft constraint with a time constant (engine notes M3): with
+    ``fixed_friction`` the scene's, at every step (XY table, RT robot; docs/convergence.md);
+    else, authored as ``2 * timestep``, it is rescaled to ``2 * physics_dt`` (the arms).
+
+    Raises:
+        ConfigError: ``fixed_friction`` and ``physics_dt`` above half the time constant
+            (MuJoCo would clamp it to 2 steps: another friction model).
     """
     if edit is None:
         m = mujoco.MjModel.from_xml_path(str(scene))
@@ -53,23 +59,31 @@ def load_model(
                               f"({' '.join(str(exc).split())})") from None
     authored = m.opt.timestep
     m.opt.timestep = physics_dt
-    fric_dof = m.dof_frictionloss > 0
+    fric_dof, fric_ten = m.dof_frictionloss > 0, m.tendon_frictionloss > 0
+    if fixed_friction:
+        tau = min(m.dof_solref[fric_dof, 0].min(initial=np.inf),
+                  m.tendon_solref_fri[fric_ten, 0].min(initial=np.inf))
+        if physics_dt > tau / 2 * (1 + 1e-9):
+            raise ConfigError(f"physics_dt={physics_dt:g}: {scene.name}'s friction time "
+                              f"constant {tau:g} s needs physics_dt <= {tau / 2:g} s "
+                              f"(2 steps at least, engine notes M3)")
+        return m
     m.dof_solref[fric_dof, 0] = m.dof_solref[fric_dof, 0] * physics_dt / authored
-    fric_ten = m.tendon_frictionloss > 0
     m.tendon_solref_fri[fric_ten, 0] = m.tendon_solref_fri[fric_ten, 0] * physics_dt / authored
     return m
 
 
 @lru_cache(maxsize=32)
 def shared_model(
-    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None
+    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None,
+    fixed_friction: bool = False,
 ) -> mujoco.MjModel:
     """:func:`load_model`, compiled once per process and shared: treat it as read-only.
 
     A sweep builds hundreds of plants of a few configurations; compiling each costs ≈ 1.4 ms
     against ≈ 5 ms for a whole 3-s episode at 8 ms, so the plants share the compiled model.
     """
-    return load_model(scene, physics_dt, edit)
+    return load_model(scene, physics_dt, edit, fixed_friction)
 
 
 #: one reusable MjData per model (see :meth:`Plant.data`); the model is kept to check identity
@@ -124,11 +138,13 @@ class Plant(ABC):
         physics_dt: float,
         edit: Callable[[mujoco.MjSpec], None] | None = None,
         private: bool = False,
+        fixed_friction: bool = False,
     ) -> None:
         """Load the scene; ``private=True`` gives the plant its own copy of the model (for a
-        plant that changes model parameters while it runs, see :meth:`update`)."""
+        plant that changes model parameters while it runs, see :meth:`update`);
+        ``fixed_friction``: the friction's time constant is the scene's (:func:`load_model`)."""
         self.scene = scene
-        m = shared_model(scene, physics_dt, edit)
+        m = shared_model(scene, physics_dt, edit, fixed_friction)
         self.model = copy.copy(m) if private else m
 
     #: views of the episode's arrays (of ``MjData`` or of the records), rebuilt on a copy
