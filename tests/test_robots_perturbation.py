@@ -35,7 +35,8 @@ def test_defaults_bit_identical():
         assert np.array_equal(getattr(a, f), getattr(b, f)), f
     robot = robot_of(sc, nominal)
     assert robot.plant_edit() is None
-    assert robot.plant().model is shared_model(robot.plant().scene, robot.physics_dt, None)
+    # the plant's own call (lru_cache keys positional and keyword arguments apart)
+    assert robot.plant().model is shared_model(robot.plant().scene, robot.physics_dt, None, True)
 
 
 def test_resolved_config_holds_nominal_lists():
