@@ -62,8 +62,8 @@ CASES = [
     pytest.param("rt-motor-friction", "slotine_li", {}, id="3-friction"),
     pytest.param("xy-sim", "slotine_li", {}, id="4"),
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": quantised loop, θ̂ drift ×0.4–7 and errors "
-        "3–7 % on halving at every RK4 step to 1/16 ms, friction time constant fixed")),
+        strict=True, reason=NOT_CONVERGED + ": quantised loop, θ̂ drift 42–735 % and errors "
+        "2.7–11 % on halving at every RK4 step to 1/16 ms, friction time constant fixed")),
     pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar",
                  marks=pytest.mark.xfail(strict=True, reason=NOT_CONVERGED
                                          + ": RK4 at 1 ms, high-frequency share 10 %")),
