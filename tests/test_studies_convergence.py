@@ -58,12 +58,14 @@ NOT_CONVERGED = "declared physics not converged (docs/convergence.md)"
 CASES = [
     pytest.param("rt-equivalent", "kelly", {}, id="3"),
     pytest.param("rt-motor", "kelly", {}, id="3-motor"),
-    pytest.param("xy-sim", "slotine_li", {}, id="4", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": implicitfast at 1 ms, errors ×1.9 (RK4 with "
-        "a fixed friction time constant: errors < 1 %, θ̂ drift 13 %)")),
+    # the friction's time constant fixed at the scene's 2 ms: rt-motor-friction converged at
+    # its RK4 1 ms (measured 2.1e-4), chapter 4 at RK4 0.25 ms (measured 9.4e-3)
+    pytest.param("rt-motor-friction", "slotine_li", {}, id="3-friction"),
+    pytest.param("xy-sim", "slotine_li", {}, id="4"),
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
         strict=True, reason=NOT_CONVERGED + ": implicitfast 1 ms; also under the ensemble rule "
-        "(hf_theta −31 %, θ̂ drift ×0.85 … ×22 at a 1-nm ensemble's spread)")),
+        "(hf_theta −31 %, θ̂ drift ×0.85 … ×22 at a 1-nm ensemble's spread); with the friction "
+        "time constant fixed, θ̂ drift 42–735 % and errors 2.7–11 % at every RK4 step to 1/16 ms")),
     # Tar's SVD laws at the chapter's RK4 1 ms, q̈ read at the sample (measured: 1e-9 on
     # halving; with the one-step-old q̈ it took RK4 at 1/16 ms for 0.58 %)
     pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar"),
@@ -74,8 +76,8 @@ CASES = [
 @pytest.mark.parametrize(("scenario", "controller", "extra"), CASES)
 def test_declared_physics_is_converged(run_scenario, scenario, controller, extra) -> None:
     """The scenario's own integrator and step against half the step: every claim metric moves
-    by less than 1 % (measured: rt-equivalent 2e-9, rt-motor 1e-8, puma-nominal 1e-7, tar
-    1e-9)."""
+    by less than 1 % (measured: rt-equivalent 2e-9, rt-motor 1e-8, rt-motor-friction
+    2e-4, xy-sim 9e-3, puma-nominal 1e-7, tar 1e-9)."""
     from bench.evaluation.metrics import compute
     from bench.experiments.scenarios import get_scenario
 
