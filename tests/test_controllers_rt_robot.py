@@ -111,7 +111,7 @@ def test_polarised_regressors_with_gravity_against_pinocchio_dynamics(rt_model3)
     crba, Coriolis matrix (Christoffel) and generalised gravity at the MJCF's parameters."""
     import pinocchio as pin
 
-    from bench.sim.plant import MJCF_DIR
+    from bench.sim.models import MJCF_DIR
     from dynamics.model import PinocchioModel
 
     base = rt_model3

@@ -34,7 +34,7 @@ import pytest
 
 from bench.robots.xy_table import XYTable
 from bench.robots.xy_table_values import XYTableParams
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 from controllers.computed_torque import ComputedTorque
 from controllers.kelly import Kelly
 from controllers.slotine_li import SlotineLi

@@ -30,7 +30,7 @@ from bench.robots.panda_real_data import (
     gaz_excitation,
     pick_place,
 )
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 
 TOL = 1e-9
 RNG = np.random.default_rng(20190425)

@@ -15,7 +15,7 @@ from bench.experiments.episode import run_episode
 from bench.experiments.scenarios import get_scenario
 from bench.robots.perturbation import PAYLOAD_BODY
 from bench.robots.xy_table_values import VALUES
-from bench.sim.plant import shared_model
+from bench.sim.models import shared_model
 
 
 def robot_of(scenario: str, over: dict, controller: str = "slotine_li"):

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from bench.sim.plant import MJCF_DIR, load_model
+from bench.sim.models import MJCF_DIR, load_model
 from tests.oracles import rt_robot as A
 
 RT_DIR = MJCF_DIR / "rt_robot"

@@ -27,7 +27,7 @@ import pinocchio as pin
 import pytest
 
 from bench.robots.xy_table_values import THETA_REPORT, XYTableParams
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 from tests.oracles import xy_table as X
 
 MJCF = MJCF_DIR / "xy_table"

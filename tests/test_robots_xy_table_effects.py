@@ -21,7 +21,7 @@ from bench.robots.xy_table_values import (
     CARRIAGE_FRICTION_B,
     XYTableParams,
 )
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 
 P = XYTableParams()
 #: path centre of §5.4 in wheel angles (φ1, φ3) [rad]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bench.sim import activation as A
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 from tests.oracles.rt_robot import integrate, rhs_motor
 
 SCENE = MJCF_DIR / "rt_robot" / "scene_motor.xml"

@@ -8,7 +8,7 @@ import pytest
 
 from bench.experiments.episode import run_episode
 from bench.experiments.scenarios import get_scenario
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 
 
 def test_shared_models_and_data_leave_no_trace():
@@ -17,7 +17,7 @@ def test_shared_models_and_data_leave_no_trace():
     the same model, and the harmonic-friction plant (which rewrites friction every period)
     works on its own copy, leaving the shared model as compiled."""
     from bench.robots.xy_table_plant import SCENES, _with_motor_lag
-    from bench.sim.plant import load_model, shared_model
+    from bench.sim.models import load_model, shared_model
 
     cfg_a = get_scenario("xy-exp-flex-diagonal").effective({"duration": 0.3}, "kelly")
     first = run_episode(cfg_a, "kelly")
@@ -38,7 +38,7 @@ def test_fixed_friction_keeps_the_authored_time_constant_at_every_step():
     """``fixed_friction``: the scene's 2 ms at 1, 1/4 and 1/16 ms (one friction model);
     tied (the default, the arms): 2 physics steps."""
     from bench.errors import ConfigError
-    from bench.sim.plant import load_model
+    from bench.sim.models import load_model
 
     scene = MJCF_DIR / "xy_table" / "scene.xml"
     for dt in (1e-3, 2.5e-4, 6.25e-5):

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from bench.robots.trajectories import Array, trajectory
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 
 #: the folder of the model and its table
 PANDA_REAL_DIR = MJCF_DIR / "panda_real"

@@ -24,7 +24,7 @@ scales only that part of it (``value + (s − 1)·part``: e.g. the XY-table's te
 
 The scaling is an edit of the compiled model through :class:`mujoco.MjSpec`
 (:class:`PlantEdit`, hashable: plants of equal settings share the compiled model,
-:func:`~bench.sim.plant.shared_model`), so MuJoCo derives everything else from the edited
+:func:`~bench.sim.models.shared_model`), so MuJoCo derives everything else from the edited
 values; with nothing perturbed there is no edit, and the plant is bit for bit the nominal one.
 The true θ of the perturbed plant (the values an adaptive law should converge to) is
 :mod:`bench.robots.perturbed_theta`'s.

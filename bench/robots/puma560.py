@@ -40,7 +40,7 @@ from typing import Any, ClassVar
 from bench.robots.arm.params import ArmParams
 from bench.robots.arm.robot import ArmRobot
 from bench.robots.base import ChapterNote, Declaration, ScenarioDecl, register_robot
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 from benchcore.params import param
 
 PUMA_DIR = MJCF_DIR / "puma560"

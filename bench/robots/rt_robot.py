@@ -21,7 +21,8 @@ from bench.robots.base import REPORT_PAIR, Declaration, Robot, ScenarioDecl, Swe
 from bench.robots.perturbation import PlantLayout, bodies, elements
 from bench.robots.perturbed_theta import inertial_delta, theta_map
 from bench.robots.trajectories import Array, Trajectory, held, trajectory
-from bench.sim.plant import MJCF_DIR, JointPlant, Plant, shared_model
+from bench.sim.models import MJCF_DIR, shared_model
+from bench.sim.plant import JointPlant, Plant
 from benchcore.errors import OutOfRangeError, ParameterError
 from benchcore.params import Params, param
 from dynamics.model import FrictionColumn, PinocchioModel, RegressorModel, ThetaDef

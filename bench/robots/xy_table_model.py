@@ -7,7 +7,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from bench.sim.plant import MJCF_DIR
+from bench.sim.models import MJCF_DIR
 from dynamics.model import FrictionColumn, PinocchioModel, ThetaDef
 
 

@@ -41,7 +41,8 @@ import numpy as np
 from bench.robots.perturbation import chain
 from bench.robots.xy_table_drive import DriveEdit, rail_factor
 from bench.robots.xy_table_values import XYTableParams
-from bench.sim.plant import MJCF_DIR, Array, Plant
+from bench.sim.models import MJCF_DIR
+from bench.sim.plant import Array, Plant
 
 SCENES = {"flexible": "scene.xml", "rigid": "scene_rigid.xml"}
 #: electrical time constant of motor + amplifier [s] (chosen, see module docstring)

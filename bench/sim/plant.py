@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
-from functools import lru_cache, partial
+from functools import partial
 from pathlib import Path
 
 import mujoco
@@ -19,72 +19,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bench.errors import ConfigError
-from bench.resources import mjcf_dir
 from bench.sim.activation import corrected_steps, early_under_rk4, rk4_scale
 from bench.sim.law import read_only
+from bench.sim.models import INTEGRATORS, shared_model
 from benchcore.indexing import as_slice
 
 Array = NDArray[np.float64]
-
-MJCF_DIR = mjcf_dir()  # the models of a checkout or of the installed wheel
-#: the run-level key ``integrator`` -> MuJoCo's integrator (docs/convergence.md)
-INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "rk4": mujoco.mjtIntegrator.mjINT_RK4,
-               "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-               "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
-
-
-def load_model(
-    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None,
-    fixed_friction: bool = False,
-) -> mujoco.MjModel:
-    """Compile ``scene`` (optionally edited through ``MjSpec``) and set the physics step.
-
-    A friction loss is a soft constraint with a time constant (engine notes M3): with
-    ``fixed_friction`` the scene's, at every step (XY table, RT robot; docs/convergence.md);
-    else, authored as ``2 * timestep``, it is rescaled to ``2 * physics_dt`` (the arms).
-
-    Raises:
-        ConfigError: ``fixed_friction`` and ``physics_dt`` above half the time constant
-            (MuJoCo would clamp it to 2 steps: another friction model).
-    """
-    if edit is None:
-        m = mujoco.MjModel.from_xml_path(str(scene))
-    else:
-        spec = mujoco.MjSpec.from_file(str(scene))
-        edit(spec)
-        try:
-            m = spec.compile()
-        except ValueError as exc:  # e.g. an inertia a perturbation made invalid
-            raise ConfigError(f"{scene.name}: MuJoCo cannot compile the edited model "
-                              f"({' '.join(str(exc).split())})") from None
-    authored = m.opt.timestep
-    m.opt.timestep = physics_dt
-    fric_dof, fric_ten = m.dof_frictionloss > 0, m.tendon_frictionloss > 0
-    if fixed_friction:
-        tau = min(m.dof_solref[fric_dof, 0].min(initial=np.inf),
-                  m.tendon_solref_fri[fric_ten, 0].min(initial=np.inf))
-        if physics_dt > tau / 2 * (1 + 1e-9):
-            raise ConfigError(f"physics_dt={physics_dt:g}: {scene.name}'s friction time "
-                              f"constant {tau:g} s needs physics_dt <= {tau / 2:g} s "
-                              f"(2 steps at least, engine notes M3)")
-        return m
-    m.dof_solref[fric_dof, 0] = m.dof_solref[fric_dof, 0] * physics_dt / authored
-    m.tendon_solref_fri[fric_ten, 0] = m.tendon_solref_fri[fric_ten, 0] * physics_dt / authored
-    return m
-
-
-@lru_cache(maxsize=32)
-def shared_model(
-    scene: Path, physics_dt: float, edit: Callable[[mujoco.MjSpec], None] | None = None,
-    fixed_friction: bool = False,
-) -> mujoco.MjModel:
-    """:func:`load_model`, compiled once per process and shared: treat it as read-only.
-
-    A sweep builds hundreds of plants of a few configurations; compiling each costs ≈ 1.4 ms
-    against ≈ 5 ms for a whole 3-s episode at 8 ms, so the plants share the compiled model.
-    """
-    return load_model(scene, physics_dt, edit, fixed_friction)
-
 
 #: one reusable MjData per model (see :meth:`Plant.data`); the model is kept to check identity
 _DATA: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
@@ -142,7 +82,8 @@ class Plant(ABC):
     ) -> None:
         """Load the scene; ``private=True`` gives the plant its own copy of the model (for a
         plant that changes model parameters while it runs, see :meth:`update`);
-        ``fixed_friction``: the friction's time constant is the scene's (:func:`load_model`)."""
+        ``fixed_friction``: the friction's time constant is the scene's
+        (:func:`~bench.sim.models.load_model`)."""
         self.scene = scene
         m = shared_model(scene, physics_dt, edit, fixed_friction)
         self.model = copy.copy(m) if private else m

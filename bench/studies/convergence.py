@@ -39,7 +39,7 @@ from bench.studies.registry import Job, Runner
 TOL = 0.01
 #: the physics steps of the ladder [s] (each divides every chapter's control period)
 STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
-#: the integrators tried (keys of bench.sim.plant.INTEGRATORS)
+#: the integrators tried (keys of bench.sim.models.INTEGRATORS)
 INTEGRATORS = ("euler", "implicitfast", "rk4")
 #: every (integrator, physics_dt) of the study, coarsest first per integrator
 LADDER = tuple((i, dt) for i in INTEGRATORS for dt in STEPS)
@@ -169,7 +169,7 @@ def default_setting(chapter: str) -> tuple[str, float]:
     integ = spec.timing.integrator
     if integ is None:
         m = spec.robot.built.plant().model
-        from bench.sim.plant import INTEGRATORS as MJ
+        from bench.sim.models import INTEGRATORS as MJ
 
         integ = next(k for k, v in MJ.items() if v == m.opt.integrator)
     return integ, spec.timing.physics_dt

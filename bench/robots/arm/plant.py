@@ -29,7 +29,7 @@ from bench.sim.plant import JointPlant
 
 #: MuJoCo's friction-loss solver settings that track sign() (engine notes M3); the time
 #: constant is authored as 2 · the file's time step and rescaled by
-#: :func:`~bench.sim.plant.load_model`
+#: :func:`~bench.sim.models.load_model`
 SOLREF_FRICTION_STEPS = 2.0
 SOLIMP_FRICTION = (0.99, 0.999, 0.001, 0.5, 2.0)
 #: name of the body the payload edit adds (a point mass, no joint)
@@ -39,7 +39,7 @@ PAYLOAD_BODY = "bench_payload"
 @dataclass(frozen=True)
 class ArmEdit:
     """The plant's edits of the nominal file (hashable: plants of one configuration share
-    the compiled model, :func:`~bench.sim.plant.shared_model`)."""
+    the compiled model, :func:`~bench.sim.models.shared_model`)."""
 
     joints: tuple[str, ...]
     ee_body: str = ""

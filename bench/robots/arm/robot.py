@@ -38,7 +38,8 @@ from bench.robots.base import Robot
 from bench.robots.perturbation import PlantLayout, bodies, chain, elements
 from bench.robots.perturbed_theta import inertial_delta
 from bench.robots.trajectories import Array, Trajectory
-from bench.sim.plant import Plant, shared_model
+from bench.sim.models import shared_model
+from bench.sim.plant import Plant
 from benchcore.params import Params as ParamsBase
 from dynamics.base_model import BaseParameterModel
 
