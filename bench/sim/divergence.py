@@ -1,9 +1,12 @@
 """How a run ends early: non-finite or huge values, an error beyond its bound, a MuJoCo
-warning, or records that would not fit in memory.
+warning or error, or records that would not fit in memory.
 
 Every MuJoCo warning (an unstable state it reset, a bad input it zeroed, a full contact or
 constraint buffer) is taken as a divergence of the run at the sample whose physics step raised
-it; its kind and MuJoCo's own text are the reason. The checks of the records are exact: they
+it; its kind and MuJoCo's own text are the reason. So is a MuJoCo *error* during a step
+(``mujoco.FatalError``: its stack overflowed, ``mj_stackAlloc``, when contacts appear that
+the ``<size memory>`` of the file cannot hold): the episode whose call raised it ends there
+(:func:`engine_error`), the others of a batch go on. The checks of the records are exact: they
 find the first diverged sample, whatever the block of samples checked at once.
 """
 
@@ -61,8 +64,22 @@ def first_bad(
     return k0 + j, reason
 
 
+#: the start of an engine error's message among an episode's MuJoCo messages
+ENGINE_ERROR = "MuJoCo error: "
+
+
+def engine_error(exc: BaseException) -> str:
+    """One line for a MuJoCo error raised by a physics call (its message, lines joined)."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    return ENGINE_ERROR + ("; ".join(lines) or type(exc).__name__)
+
+
 def warning_reason(d: mujoco.MjData, messages: list[str]) -> str:
-    """The divergence reason for MuJoCo warnings: their kinds and MuJoCo's own text."""
+    """The divergence reason for MuJoCo's messages: an engine error's text (the episode ended
+    at it), else the warnings' kinds and MuJoCo's own text."""
+    for m in messages:
+        if m.startswith(ENGINE_ERROR):
+            return m
     kinds = [w for w in _WARNINGS if d.warning[getattr(mujoco.mjtWarning, w)].number > 0]
     text = "; ".join(m.strip() for m in dict.fromkeys(messages)) or "(no message)"
     return f"MuJoCo warning {', '.join(kinds) or 'unknown'}: {text}"

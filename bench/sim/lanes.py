@@ -20,7 +20,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from bench.sim.divergence import first_bad
+from bench.sim.divergence import engine_error, first_bad
 from bench.sim.law import read_only
 from bench.sim.plant import JointPlant, Plant
 from bench.sim.sensing import PositionSensor
@@ -322,17 +322,24 @@ class ManyLanes(Lanes):
         warned = self.warned
         n0 = len(warned)
         for j, (apply, uj) in enumerate(zip(self.applies, u, strict=True)):
-            apply(uj)
+            try:
+                apply(uj)
+            except mujoco.FatalError as exc:  # this episode ends at this sample
+                warned.append(engine_error(exc))
             if len(warned) != n0:
                 self._warned_by(j, n0)
                 n0 = len(warned)
 
     def step(self) -> None:
-        """Step 6 of every running episode: step its physics."""
+        """Step 6 of every running episode: step its physics (a MuJoCo error of one episode's
+        step, :func:`~bench.sim.divergence.engine_error`, ends that episode at this sample)."""
         warned = self.warned
         n0 = len(warned)
         for j, step in enumerate(self.steps):
-            step()
+            try:
+                step()
+            except mujoco.FatalError as exc:  # this episode ends at this sample
+                warned.append(engine_error(exc))
             if len(warned) != n0:
                 self._warned_by(j, n0)
                 n0 = len(warned)

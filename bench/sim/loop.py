@@ -13,7 +13,8 @@ One control sample k at :math:`t_k = k T_s`, in this order:
    input computed from sample k from sample k + 1) and hold it (zero-order hold);
 6. **step** the physics ``T_s / Δt`` times (``mj_step(m, d, nstep)``, the plant's
    :meth:`~bench.sim.plant.Plant.stepper`);
-7. **check**: a run that produces a non-finite number, a MuJoCo warning or an error beyond the
+7. **check**: a run that produces a non-finite number, a MuJoCo warning or error (a stack
+   overflow in a step, ``mujoco.FatalError``) or a tracking error beyond the
    divergence bound stops there, recorded as diverged with its time and reason
    (:mod:`bench.sim.divergence`).
 

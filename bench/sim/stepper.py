@@ -27,7 +27,14 @@ import mujoco
 import numpy as np
 
 from bench.errors import ConfigError
-from bench.sim.divergence import CHECK_EVERY, WarningTrap, check_memory, first_bad, warning_reason
+from bench.sim.divergence import (
+    CHECK_EVERY,
+    WarningTrap,
+    check_memory,
+    engine_error,
+    first_bad,
+    warning_reason,
+)
 from bench.sim.episode import Episode
 from bench.sim.lanes import Lanes, OneLane
 from bench.sim.law import View, read_only
@@ -213,8 +220,11 @@ class Stepper:
             u = self._push(tau)
         self._U[k, rows] = u
         self._u_prev = u
-        self._hold(u)
-        self._step()  # 6. step
+        try:
+            self._hold(u)
+            self._step()  # 6. step
+        except mujoco.FatalError as exc:  # one episode's (a batch's lanes catch their own)
+            self.warned.append(engine_error(exc))  # ends it at this sample (step 7)
         k += 1
         self.k = k
         if self.warned or k >= self._next_check:  # 7. check

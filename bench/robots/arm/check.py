@@ -341,7 +341,12 @@ def inspect_arm(model_file: Path, scene_file: Path, joints: tuple[str, ...] | No
         ee_body=ee_body, ee_pos=(ee_pos[0], ee_pos[1], ee_pos[2]),
     )
     model = arm_model(model_file, info.gravity, names, True, False, source)
-    _check_poses(info, m, model)
+    try:
+        _check_poses(info, m, model)
+    except mujoco.FatalError as exc:  # e.g. its stack (<size memory>) overflows
+        text = "; ".join(ln.strip() for ln in str(exc).splitlines() if ln.strip())
+        raise _fail(f"{fname}: MuJoCo fails on the model at rest or at a check pose "
+                    f"({text})") from None
     return info
 
 
