@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bench.cli.main import main
@@ -117,3 +118,55 @@ def test_include_of_a_fifo_or_device_is_refused(tmp_path, capsys, target):
     arm.write_text(MJCF.replace("<worldbody>", f'<include file="{name}"/>\n  <worldbody>'))
     _refused(["run", "--robot-file", str(arm), "--controller", "pd"], capsys,
              "<include file=", "not a regular file")
+
+
+#: encoders and the Kalman observer on rt-equivalent (its encoders quantise; no noise)
+ENCODERS = {"observer": "kalman", "kalman.gain": "dare", "input_delay": 1}
+
+
+@pytest.mark.parametrize("over,says", [
+    ({}, "observer=ideal"),
+    (ENCODERS, "encoder.noise=0"),
+    ({**ENCODERS, "encoder.noise": 0.0}, "encoder.noise=0"),
+])
+def test_seed_where_nothing_is_random_is_refused(over, says):
+    """The run-level seed's only consumer is the encoders' Gaussian noise (bench.sim.sensing;
+    perturbations draw from the study seed, excitations and the model check from fixed
+    ones): without noise it cannot change the run, with encoders or without."""
+    sc = get_scenario("rt-equivalent")
+    sc.effective(over, "kelly")  # the configuration itself runs
+    with pytest.raises(ConfigError) as e:
+        sc.effective({**over, "seed": 3}, "kelly")
+    msg = str(e.value)
+    assert "seed does nothing" in msg and says in msg and "encoder.noise > 0" in msg
+    assert sc.effective({**over, "seed": 0}, "kelly")["seed"] == 0  # the default asks nothing
+
+
+def test_seed_with_encoder_noise_is_accepted_and_changes_the_run():
+    from bench.experiments.episode import run_episode
+
+    sc = get_scenario("rt-equivalent")
+    noisy = {**ENCODERS, "encoder.noise": 1e-4, "duration": 0.05}
+    a, b, a2 = (run_episode(sc.effective({**noisy, "seed": s}, "kelly"), "kelly")
+                for s in (3, 4, 3))
+    assert not np.array_equal(a.q_hat, b.q_hat)  # the seed acts
+    assert np.array_equal(a.q_hat, a2.q_hat)  # and is the only randomness
+
+
+def test_a_study_seeds_exactly_the_runs_where_the_seed_acts():
+    """``mc`` gives each episode a run seed only where it acts: not without noise, yes with
+    noise in the base, yes when a perturbation turns the noise on in that episode."""
+    from bench.mc.study import episode_specs
+
+    def seeds(over, perturb=()):
+        specs = episode_specs("rt-equivalent", ["kelly"], range(4), 5, list(perturb), over)
+        for s in specs:  # every episode's configuration resolves (a refused seed would raise)
+            get_scenario("rt-equivalent").effective(s["overrides"], "kelly")
+        return [s["overrides"].get("seed") for s in specs]
+
+    assert seeds({}) == [None] * 4
+    assert seeds(dict(ENCODERS)) == [None] * 4
+    noisy = seeds({**ENCODERS, "encoder.noise": 1e-4})
+    assert None not in noisy and len(set(noisy)) == 4
+    drawn = seeds(dict(ENCODERS), ["encoder.noise=abs-uniform:1e-5:1e-4"])
+    assert None not in drawn and len(set(drawn)) == 4

@@ -9,7 +9,10 @@ default) must change the run:
   one period, :func:`bench.experiments.episode.episode_setup`), whoever set it;
 - ``beta`` needs ``omega0`` (it is the damping of the §5.3 design from ω0);
 - ``kalman.q`` and ``kalman.r`` need ``kalman.gain = "dare"``;
-- ``seed`` needs encoders (an observer other than ``ideal``: it seeds their noise);
+- ``seed`` needs encoder noise (an observer other than ``ideal`` and ``encoder.noise`` > 0):
+  the encoders' Gaussian noise is the only random draw of a run (:func:`seed_acts`; the
+  perturbations of a Monte Carlo study are drawn from the study's seed, the excitations and
+  the model check's poses from fixed ones);
 - ``adapt = false``, ``theta0_fraction`` and ``theta0`` need an adaptive law, and with
   ``adapt = false`` the keys of the adaptation rule (Γ⁻¹, the SVD tuning, the robust
   modifications, ``aid_q``) act on nothing; ``theta0`` (absolute initial
@@ -59,9 +62,13 @@ def check_rules(cfg: Mapping[str, Any], explicit: Iterable[str], controllers: li
         if key in explicit and cfg.get("kalman.gain") != "dare":
             raise ConfigError(f"{key} does nothing with kalman.gain={cfg.get('kalman.gain')!r}: "
                               f"it applies with kalman.gain=dare")
-    if "seed" in explicit and not _is_default(cfg, "seed") and cfg["observer"] == "ideal":
-        raise ConfigError("seed does nothing with observer=ideal: it seeds the encoder noise "
-                          "(observer=kalman or filtered_difference)")
+    if "seed" in explicit and not _is_default(cfg, "seed") and not seed_acts(cfg):
+        why = "observer=ideal" if cfg["observer"] == "ideal" else \
+            f"encoder.noise={cfg.get('encoder.noise', 0.0):g}"
+        raise ConfigError(f"seed does nothing with {why}: it seeds the encoder noise, the only "
+                          f"random draw of a run (set observer=kalman or filtered_difference "
+                          f"and encoder.noise > 0; a Monte Carlo study's episodes come from "
+                          f"mc --seed)")
     if ("theta0_fraction" in explicit and not _is_default(cfg, "theta0_fraction")
             and cfg.get("theta0") is not None):
         raise ConfigError("theta0_fraction does nothing when theta0 is set: theta0 gives the "
@@ -87,6 +94,13 @@ def check_rules(cfg: Mapping[str, Any], explicit: Iterable[str], controllers: li
                 raise ConfigError(f"{key} does nothing with adapt=false: it shapes the "
                                   f"adaptation rule of {name}, which adapt=false turns off "
                                   f"(the estimates stay at θ̂(0))")
+
+
+def seed_acts(cfg: Mapping[str, Any]) -> bool:
+    """Whether the run-level ``seed`` can change a run of this configuration: it seeds the
+    encoders' Gaussian noise (:class:`~bench.sim.sensing.PositionSensor`), which needs
+    encoders (an observer other than ``ideal``) and ``encoder.noise`` > 0."""
+    return cfg["observer"] != "ideal" and float(cfg.get("encoder.noise") or 0.0) > 0.0
 
 
 def _adaptation_keys() -> set[str]:

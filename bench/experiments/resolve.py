@@ -167,7 +167,8 @@ def resolve(layers: Sequence[Layer], controller: str | None) -> RunSpec:
     run["variant"], run["trajectory"] = rob.variant, rob.trajectory
     model = robot.model()
     check_dimensions({k: v for k, v in run.items() if k in RUN}, model.n, model.p)
-    check_rules({**run, **({"kalman.gain": sensing.kalman.gain} if sensing.kalman else {})},
+    check_rules({**run, **({"kalman.gain": sensing.kalman.gain} if sensing.kalman else {}),
+                 **({"encoder.noise": sensing.encoder.noise} if sensing.encoder else {})},
                 req.explicit, list(req.scope))
     if run["divergence_bound"] is None:
         run["divergence_bound"] = robot.divergence_bound()

@@ -3,7 +3,8 @@
 Episode i draws its overrides from ``numpy.random.default_rng(SeedSequence([seed, i]))``
 (from the study seed and its index alone) and every controller runs that same draw (paired).
 The run-level ``seed`` (encoder noise) of episode i is drawn from the same generator after
-the perturbations. The study groups the episode specs into tasks (:func:`make_tasks`, episodes of one
+the perturbations, and given to the runs where it acts (encoder noise on in the episode's
+configuration, :func:`bench.experiments.applies.seed_acts`). The study groups the episode specs into tasks (:func:`make_tasks`, episodes of one
 controller) and maps the pure :func:`run_task` over them with a scheduler
 (:mod:`bench.mc.schedulers`), then writes
 
@@ -33,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from bench.errors import ConfigError, OutOfRangeError
+from bench.experiments.applies import seed_acts
 from bench.mc import perturb, stats
 from bench.mc.columns import DEFAULT_METRICS, SKIP, TOTAL, column_units, metric_columns
 from bench.mc.schedulers import Scheduler, get_scheduler
@@ -191,13 +193,14 @@ def episode_specs(scenario: str, controllers: Sequence[str], episodes: Iterable[
         cfg = sc.effective(base, readers[p.key][0])
         name = perturb.canonical(p.key, cfg)
         nominal[p.key] = cfg[name] if name is not None else None
-    seeded = {}  # the run-level seed only where the run reads it (encoder noise)
+    # the run-level seed only where it can act (encoder noise on, seed_acts) in the
+    # episode's own configuration: a perturbation can turn the noise on
+    free = "seed" not in base
+    noms, names = {}, {}
     for c in controllers:
-        try:
-            sc.effective({**base, "seed": 1}, c)
-            seeded[c] = "seed" not in base
-        except ConfigError:
-            seeded[c] = False
+        cfg = sc.effective(base, c)
+        noms[c] = dict(cfg)
+        names[c] = {p.key: perturb.canonical(p.key, cfg) or p.key for p in specs}
     choice = [p.key for p in specs if p.kind == "choice"]
     out = []
     for i in episodes:
@@ -205,8 +208,9 @@ def episode_specs(scenario: str, controllers: Sequence[str], episodes: Iterable[
         d = perturb.draw(specs, nominal, rng)
         eseed = int(rng.integers(2**31 - 1))
         for c in controllers:
-            ov = {**base, **({"seed": eseed} if seeded[c] else {}),
-                  **{k: v for k, v in d.items() if c in readers[k]}}
+            mine = {k: v for k, v in d.items() if c in readers[k]}
+            seeded = free and seed_acts({**noms[c], **{names[c][k]: v for k, v in mine.items()}})
+            ov = {**base, **({"seed": eseed} if seeded else {}), **mine}
             out.append({"scenario": scenario, "controller": c, "episode": i,
                         "episode_seed": eseed, "overrides": ov, "draw": d,
                         "choice": choice})

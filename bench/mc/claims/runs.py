@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from bench.errors import ConfigError
+from bench.experiments.applies import seed_acts
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import SCENARIOS, SWEEPS, get_scenario
 from bench.mc import perturb
@@ -62,7 +63,11 @@ class Group:
     runs: list[RunId] = field(default_factory=list)
     readers: dict[str, list[str]] = field(default_factory=dict)  # run id -> keys it reads
     nominal: dict[str, dict[str, Any]] = field(default_factory=dict)  # run id -> key -> value
-    seeded: dict[str, bool] = field(default_factory=dict)  # run id -> reads the run seed
+    seeded: dict[str, bool] = field(default_factory=dict)  # run id -> the run seed is free
+    #: run id -> what decides whether the run seed acts (observer, encoder.noise; seed_acts),
+    #: and the names under which the run holds the drawn keys
+    sensing: dict[str, dict[str, Any]] = field(default_factory=dict)
+    names: dict[str, dict[str, str]] = field(default_factory=dict)
     unit: dict[str, Any] = field(default_factory=dict)  # key -> 1.0 or [1.0] * n (shape)
     keys: dict[str, str] = field(default_factory=dict)  # run id -> row key
 
@@ -120,12 +125,9 @@ def build_group(name: str, specs: Sequence[str], runs: Sequence[RunId], seed: in
                                   f"{p.key}, which defines the run {r}; use a relative one")
             g.readers[r].append(p.key)
             g.nominal[r][p.key] = nominal
-        sc = get_scenario(rid.scenario)
-        try:
-            sc.effective({**ov, "seed": 1}, rid.controller)
-            g.seeded[r] = "seed" not in ov
-        except ConfigError:
-            g.seeded[r] = False
+        g.seeded[r] = "seed" not in ov
+        g.sensing[r] = {k: nom.get(k) for k in ("observer", "encoder.noise")}
+        g.names[r] = {p.key: perturb.canonical(p.key, nom) or p.key for p in g.specs}
     if not strict:
         g.specs = tuple(p for p in g.specs if any(p.key in g.readers[str(rid)] for rid in g.runs))
     for p in g.specs:
@@ -172,7 +174,10 @@ def episode_tasks(g: Group, episodes: Sequence[int], seed: int,
             r = str(rid)
             applied = {p.key: _apply(p, drawn[p.key], g.nominal[r][p.key])
                        for p in g.specs if p.key in g.readers[r]}
-            ov = {**base, **point_overrides(rid), **({"seed": eseed} if g.seeded[r] else {}),
+            # the run seed where it can act in this episode (a draw can turn the noise on)
+            seeded = g.seeded[r] and seed_acts(
+                {**g.sensing[r], **{g.names[r][k]: v for k, v in applied.items()}})
+            ov = {**base, **point_overrides(rid), **({"seed": eseed} if seeded else {}),
                   **applied}
             out.append({"group": g.name, "episode": i, "run": rid.to_dict(), "run_id": r,
                         "overrides": ov, "draw": applied, "episode_seed": eseed,
