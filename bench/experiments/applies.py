@@ -7,7 +7,9 @@ default) must change the run:
 
 - ``duration`` must be at least one ``control_period`` (a shorter one would still simulate
   one period, :func:`bench.experiments.episode.episode_setup`), whoever set it;
-- ``beta`` needs ``omega0`` (it is the damping of the §5.3 design from ω0);
+- ``beta`` needs ``omega0`` (it is the damping of the §5.3 design from ω0), and ``omega0``
+  a law that declares a gain the design sets (``kv``, ``kp``, ``kd``, ``Lambda``: every
+  built-in law does; an outside law with gains of its own names does not);
 - ``kalman.q`` and ``kalman.r`` need ``kalman.gain = "dare"``;
 - ``seed`` needs encoder noise (an observer other than ``ideal`` and ``encoder.noise`` > 0):
   the encoders' Gaussian noise is the only random draw of a run (:func:`seed_acts`; the
@@ -32,6 +34,7 @@ from typing import Any
 
 from bench.errors import ConfigError, OutOfRangeError
 from bench.experiments.config import RUN, owners
+from bench.experiments.design import DESIGNED
 
 
 def _is_default(cfg: Mapping[str, Any], key: str) -> bool:
@@ -58,6 +61,11 @@ def check_rules(cfg: Mapping[str, Any], explicit: Iterable[str], controllers: li
     if "beta" in explicit and cfg["beta"] is not None and cfg["omega0"] is None:
         raise ConfigError("beta does nothing without omega0: it is the damping of the "
                           "§5.3 design from omega0")
+    if "omega0" in explicit and cfg["omega0"] is not None and controllers and not any(
+            DESIGNED & set(ctrl_registry.get(c).Params.specs()) for c in controllers):
+        raise ConfigError(f"omega0 does nothing for {', '.join(controllers)}: the §5.3 design "
+                          f"sets the gains {', '.join(sorted(DESIGNED))}, which "
+                          f"{'it does' if len(controllers) == 1 else 'they do'} not declare")
     for key in ("kalman.q", "kalman.r"):
         if key in explicit and cfg.get("kalman.gain") != "dare":
             raise ConfigError(f"{key} does nothing with kalman.gain={cfg.get('kalman.gain')!r}: "

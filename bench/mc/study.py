@@ -4,9 +4,9 @@ Episode i draws its overrides from ``numpy.random.default_rng(SeedSequence([seed
 (from the study seed and its index alone) and every controller runs that same draw (paired).
 The run-level ``seed`` (encoder noise) of episode i is drawn from the same generator after
 the perturbations, and given to the runs where it acts (encoder noise on in the episode's
-configuration, :func:`bench.experiments.applies.seed_acts`). The study groups the episode specs into tasks (:func:`make_tasks`, episodes of one
-controller) and maps the pure :func:`run_task` over them with a scheduler
-(:mod:`bench.mc.schedulers`), then writes
+configuration, :func:`bench.experiments.applies.seed_acts`). The study groups the episode
+specs into tasks (:func:`make_tasks`, episodes of one controller) and maps the pure
+:func:`run_task` over them with a scheduler (:mod:`bench.mc.schedulers`), then writes
 
 - ``episodes.parquet``: one row per (episode, controller), the study key in its metadata;
 - ``summary.json``: the study, its metric columns (``metrics``, one coordinate each, with
