@@ -57,7 +57,7 @@ test-quick: $(STAMP)
 	$(BIN)/python -m pytest -q $(QUICK)
 
 fuzz: $(STAMP)
-	FUZZ_EXAMPLES=3000 $(BIN)/python -m pytest -q tests/test_fuzz.py
+	FUZZ_EXAMPLES=3000 $(BIN)/python -m pytest -q tests/test_fuzz.py tests/test_fuzz_surfaces.py
 
 perf: $(STAMP)
 	$(BIN)/python -m bench perf
