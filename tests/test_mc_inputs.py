@@ -4,10 +4,14 @@ protocol, seeds and sizes out of range, a statistic no episode has, a held folde
 
 from __future__ import annotations
 
+import os
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -100,6 +104,19 @@ def test_scheduler_address_fails_within_the_timeout(request, server, expect):
     assert time.monotonic() - t0 < 5.0
     msg = str(e.value)
     assert address in msg and expect in msg and "\n" not in msg
+
+
+def test_a_bad_address_fails_before_dask_is_imported(silent):
+    """The probe runs before ``import distributed`` (seconds on a loaded machine: the 1 s
+    timeout above once took 5.4 s in the 20-times loop), so the time limit is the probe's."""
+    code = ("import sys\nfrom bench.errors import ConfigError\n"
+            "from bench.mc.schedulers import Dask\n"
+            f"try:\n    Dask({silent!r}, connect_timeout=0.5)\n"
+            "except ConfigError:\n    print('distributed' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, cwd=Path(__file__).resolve().parents[1],
+                         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    assert out.stdout.strip() == "False", (out.stdout, out.stderr)
 
 
 def test_cli_scheduler_that_never_answers_is_one_line(silent, capsys, tmp_path, monkeypatch):

@@ -181,10 +181,13 @@ class Dask:
             raise OutOfRangeError("retries", retries, ">= 0")
         if not connect_timeout > 0:
             raise OutOfRangeError("connect_timeout", connect_timeout, "> 0 s")
-        from distributed import Client, LocalCluster
-
         self.address, self.retries = address, int(retries)
         self._cluster: Any = None
+        if address is not None:  # before importing Dask (seconds on a loaded machine)
+            host, port = parse_address(address)
+            probe_dask(address, host, port, connect_timeout)  # Dask would retry or hang
+        from distributed import Client, LocalCluster
+
         if address is None:
             self._cluster = LocalCluster(n_workers=int(jobs), threads_per_worker=1,
                                          processes=True, dashboard_address="127.0.0.1:0",
@@ -192,8 +195,6 @@ class Dask:
             self._client: Any = Client(self._cluster, set_as_default=False)
             name = "dask-local"
         else:
-            host, port = parse_address(address)
-            probe_dask(address, host, port, connect_timeout)  # Dask would retry or hang
             try:
                 self._client = Client(address, timeout=connect_timeout, set_as_default=False)
             except (OSError, TimeoutError) as exc:
