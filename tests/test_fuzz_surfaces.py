@@ -178,22 +178,32 @@ _NUM = st.one_of(st.sampled_from(["0", "1", "-1", "0.3", "1e-9", "1e9", "nan", "
                  st.floats(-10, 10, allow_nan=False).map(lambda v: f"{v:.3g}"))
 
 
+#: the arm's fields as a valid file has them; an example changes a few (most examples would
+#: otherwise be refused for their first odd number, and the runs would go untested)
+ARM_DEFAULTS = {"size": "", "pos1": "0 0 0", "pos2": "0.3 0 0", "axis": "0 1 0", "range": "",
+                "damping": "0", "armature": "0", "radius": "0.03", "mass1": "1", "mass2": "1"}
+
+
 @st.composite
 def mjcf_arms(draw: Any) -> str:
-    """A two-link arm with random numbers: positions, axis, range, damping, armature,
-    masses, radius and ``<size memory>`` (from too small for anything to plenty)."""
+    """A two-link arm with 0-3 of its numbers random: positions, axis, range, damping,
+    armature, masses, radius and ``<size memory>`` (from too small for anything to plenty)."""
     def vec(k: int) -> str:
         return " ".join(draw(_NUM) for _ in range(k))
 
-    memory = draw(st.sampled_from(["", "100", "800", "2000", "1M", "-5", "x"]))
-    return ARM.format(
-        size=f'<size memory="{memory}"/>' if memory else "",
-        pos1=draw(st.sampled_from(["0 0 0", vec(3)])), pos2=draw(st.sampled_from(["0.3 0 0",
-                                                                                   vec(3)])),
-        axis=draw(st.sampled_from(["0 1 0", "0 0 0", vec(3)])),
-        range=draw(st.sampled_from(["", f'range="{vec(2)}"', 'range="1 -1"'])),
-        damping=draw(_NUM), armature=draw(_NUM), radius=draw(_NUM),
-        mass1=draw(_NUM), mass2=draw(_NUM))
+    fields = dict(ARM_DEFAULTS)
+    for key in draw(st.lists(st.sampled_from(sorted(ARM_DEFAULTS)), max_size=3, unique=True)):
+        if key == "size":
+            memory = draw(st.sampled_from(["100", "800", "2000", "1M", "-5", "x"]))
+            fields[key] = f'<size memory="{memory}"/>'
+        elif key in ("pos1", "pos2", "axis"):
+            fields[key] = vec(3)
+        elif key == "range":
+            fields[key] = draw(st.sampled_from([f'range="{vec(2)}"', 'range="1 -1"',
+                                                'range="-0.1 0.1"']))
+        else:
+            fields[key] = draw(_NUM)
+    return ARM.format(**fields)
 
 
 @settings(max_examples=min(EXAMPLES, 30), **SETTINGS)
