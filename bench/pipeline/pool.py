@@ -68,6 +68,7 @@ def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Job]) -> None:
     for f in futs:
         f.cancel()
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    thread = getattr(pool, "_executor_manager_thread", None)  # shutdown forgets it
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         with contextlib.suppress(Exception):
@@ -75,6 +76,14 @@ def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Job]) -> None:
     for p in procs:
         with contextlib.suppress(Exception):
             p.join(timeout=5)
+    # the pool's manager thread closes its wake-up pipe when it ends; Python's exit hook
+    # (concurrent.futures.process._python_exit, 3.11) writes to that pipe without the
+    # pool's lock, so an exit while the thread is still closing it printed "OSError: Bad
+    # file descriptor" with a traceback after the "interrupted" line (1 exit in ~10 under
+    # load). Once the thread has ended, the hook skips the closed pipe.
+    if thread is not None:
+        with contextlib.suppress(Exception):
+            thread.join(timeout=5)
 
 
 def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1, quiet: bool = False, *,
