@@ -43,6 +43,7 @@ import numpy as np
 
 from bench.errors import OutOfRangeError
 from bench.sim.activation import rk4_scale
+from bench.sim.divergence import engine_error
 from bench.sim.lanes import ManyLanes, _reads_q
 from bench.sim.plant import Plant
 from bench.sim.setup import Setup
@@ -162,17 +163,26 @@ class PooledLanes(ManyLanes):
         warned, ids = self.warned, self.ids
         n0 = len(warned)
         np.copyto(self._prev, self._state)
+        failed: list[int] = []
         try:
             self.pool.step(ids, nstep=self.substeps)
-        except mujoco.batch.SimulationError as exc:
-            for b in map(int, exc.ids):  # they kept their state: raises as alone
-                self._replay(b)
-            raise
+        except mujoco.batch.SimulationError as exc:  # the others ran to completion
+            failed = [int(b) for b in exc.ids]
         if len(warned) != n0:
             del warned[n0:]
             counts = self._counts[self.act]
             for j in np.flatnonzero(counts.any(axis=1)):
-                self._replay(int(self.act[j]), j)
+                if int(self.act[j]) not in failed:
+                    self._replay(int(self.act[j]), j)
+        for b in failed:  # they kept their state: each fails as alone, and ends at this sample
+            j = int(np.flatnonzero(self.act == b)[0])
+            n1 = len(warned)
+            try:
+                self._replay(b)
+            except mujoco.FatalError as err:
+                warned.append(engine_error(err))
+            if len(warned) != n1:
+                self._warned_by(j, n1)
 
     def _replay(self, b: int, j: int | None = None) -> None:
         """Step episode ``b`` (running episode ``j``) alone in its own ``MjData`` from its
