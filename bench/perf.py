@@ -110,12 +110,14 @@ class Floor:
         self.a = [np.ascontiguousarray(tp(x)) for x in qdd]
 
     def run(self) -> float:
-        """Wall time [s] of the bare loop: input write, Pinocchio calls, batched ``mj_step``."""
+        """Wall time [s] of the bare loop: input write, Pinocchio calls, the period's physics
+        (``mj_step(m, d, nstep)``, or the plant's own physics where it has one: RK4 with a
+        corrected activation, :mod:`bench.sim.activation`)."""
         import pinocchio as pin
 
-        m, d, ep = self.plant.model, self.data, self.episode
+        d, ep = self.data, self.episode
         self.plant.reset(d, ep.q[0], ep.qd[0])
-        reg, step, nstep = pin.computeJointTorqueRegressor, mujoco.mj_step, self.nstep
+        reg, step = pin.computeJointTorqueRegressor, self.plant.physics(d, self.nstep)
         pm, pd, ctrl = self.pmodel, self.pdata, d.ctrl
         calls = range(self.pin_calls)
         t0 = time.perf_counter()
@@ -123,18 +125,19 @@ class Floor:
             for _ in calls:
                 reg(pm, pd, q, v, a)
             ctrl[:] = u
-            step(m, d, nstep)
+            step()
         return time.perf_counter() - t0
 
     def replays_episode(self) -> bool:
         """Whether the replay integrates the recorded trajectory exactly (qpos bit for bit)."""
-        m, d, ep = self.plant.model, self.data, self.episode
+        d, ep = self.data, self.episode
         self.plant.reset(d, ep.q[0], ep.qd[0])
+        step = self.plant.physics(d, self.nstep)
         same = True
         for k, u in enumerate(self.u):
             same = same and bool(np.array_equal(d.qpos, ep.qpos[k]))
             d.ctrl[:] = u
-            mujoco.mj_step(m, d, self.nstep)
+            step()
         return same
 
 

@@ -55,9 +55,10 @@ def test_file_and_module_references_run_the_example_as_slotine_li(run_scenario: 
     from bench.evaluation.metrics import compute
 
     peer = compute(run_scenario("rt-motor", "slotine_li"), "rt-motor").to_dict()
-    assert a["rms_error"] == peer["rms_error"]  # bit for bit, e.g. 0.1308 m, 0.156 rad
+    assert a["rms_error"] == peer["rms_error"]  # bit for bit, e.g. 0.1296 m, 0.156 rad
     assert a["theta_hat_final"] == peer["theta_hat_final"]
-    assert a["rms_error"][0] == pytest.approx(0.1308, abs=1e-3)
+    # measured with RK4's corrected DC-motor current (bench/sim/activation.py)
+    assert a["rms_error"][0] == pytest.approx(0.1296, abs=1e-3)
 
 
 def test_keys_in_set_and_toml(isolated_controllers: Any, tmp_path: Path,

@@ -40,7 +40,7 @@ def test_wheel_runs_a_scenario_outside_the_repository(tmp_path):
                     "--target", str(target), str(wheel)], check=True, capture_output=True)
     env = {**os.environ, "PYTHONPATH": str(target)}
     probe = subprocess.run(
-        [sys.executable, "-c", "import bench, bench.sim.plant as p; print(bench.__file__); "
+        [sys.executable, "-c", "import bench, bench.sim.models as p; print(bench.__file__); "
          "print(p.MJCF_DIR)"], cwd=elsewhere, env=env, capture_output=True, text=True,
         check=True)
     module, mjcf = probe.stdout.split()

@@ -31,8 +31,6 @@ the continuous-time model's, e.g. :math:`\\tau = K i(t)` for eq. 3.15.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -71,17 +69,26 @@ def rk4_scale(m: mujoco.MjModel) -> tuple[NDArray[np.intp], NDArray[np.float64]]
 
 
 def corrected_steps(m: mujoco.MjModel, d: mujoco.MjData, nstep: int,
-                    scale: tuple[NDArray[np.intp], NDArray[np.float64]]) -> Callable[[], None]:
+                    scale: tuple[NDArray[np.intp], NDArray[np.float64]]) -> CorrectedSteps:
     """``nstep`` RK4 steps of ``d``, each activation increment of :func:`rk4_scale`'s
     actuators rescaled to RK4's :math:`h\\,k` after the step (the stages themselves are
     MuJoCo's: only the final update differs)."""
-    adr, fac = scale
-    step, act = mujoco.mj_step, d.act
+    return CorrectedSteps(m, d, nstep, *scale)
 
-    def run() -> None:
-        for _ in range(nstep):
+
+class CorrectedSteps:
+    """The callable of :func:`corrected_steps`. It holds the model and the data themselves
+    (no view into ``d``), so that a deep copy or a pickle of an episode (a Gymnasium env
+    mid-episode) steps its own copy of the data."""
+
+    def __init__(self, m: mujoco.MjModel, d: mujoco.MjData, nstep: int,
+                 adr: NDArray[np.intp], fac: NDArray[np.float64]) -> None:
+        self.m, self.d, self.nstep, self.adr, self.fac = m, d, nstep, adr, fac
+
+    def __call__(self) -> None:
+        m, d, adr, fac, step = self.m, self.d, self.adr, self.fac, mujoco.mj_step
+        act = d.act
+        for _ in range(self.nstep):
             a0 = act[adr]
             step(m, d)
             act[adr] = a0 + (act[adr] - a0) * fac
-
-    return run
