@@ -45,8 +45,9 @@ def first_bad(
     # fast path, the common case: every entry so small that no row sum can reach 1e100, and
     # every error within the bound (NaN fails every comparison, so it takes the exact path)
     lim = _HUGE / (X.shape[1] + TAU.shape[1])
-    if np.abs(X[k0 + 1 : k1 + 1]).max() < lim and np.abs(TAU[k0:k1]).max() < lim and \
-            err.max() <= bound:
+    # initial=0: a law without a state has X of zero columns (the maximum of |·| is >= 0)
+    if np.abs(X[k0 + 1 : k1 + 1]).max(initial=0.0) < lim and \
+            np.abs(TAU[k0:k1]).max(initial=0.0) < lim and err.max() <= bound:
         return None
     mag = np.abs(X[k0 + 1 : k1 + 1]).sum(axis=1) + np.abs(TAU[k0:k1]).sum(axis=1)
     bad_val = ~(mag < _HUGE)  # NaN compares False
