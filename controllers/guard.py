@@ -73,6 +73,27 @@ def _real(what: str, v: Any, want: tuple[int, ...], meaning: str, label: str) ->
     return a if a.dtype == np.float64 else a.astype(np.float64)
 
 
+def check_initial_state(x0: Any, p: int, n_extra: int, label: str) -> Any:
+    """A law's initial state checked, as a float64 array: :math:`x_c(0)` holds the ``p``
+    estimates first, then ``n_extra`` more states (:class:`~controllers.base.Controller`),
+    so it has ``p + n_extra`` real numbers (the record reads the estimates from it).
+
+    Raises:
+        ControllerError: anything else (one line naming the law).
+    """
+    want = p + n_extra
+    try:
+        a = np.asarray(x0)
+    except Exception:  # a ragged list, an object numpy cannot hold
+        a = np.asarray(None)
+    if a.dtype.kind not in "fiu" or a.shape != (want,):
+        got = f"shape {a.shape}" if a.dtype.kind in "fiu" else f"type {a.dtype}"
+        raise ControllerError(f"controller {label}: initial_state returned {got}; expected "
+                              f"({want},) real numbers (the {p} estimates, then n_extra() = "
+                              f"{n_extra} more states)")
+    return a if a.dtype == np.float64 else a.astype(np.float64)
+
+
 def check_output(out: Any, n: int, x_shape: tuple[int, ...], label: str) -> tuple[Any, Any]:
     """The output of a law checked and as float64 arrays (the referee's slow path).
 

@@ -204,6 +204,22 @@ class NegativeExtra(_Base):
 
     def n_extra(self):
         return -1
+
+
+class ShortState(_Base):
+    """A state shorter than its estimates (the record reads θ̂ from its first p entries)."""
+    name = "short_state"
+
+    def initial_state(self, q, qd, ref_q, ref_qd):
+        return np.zeros(self.p - 1)
+
+
+class NoState(ShortState):
+    name = "no_state"
+    adaptive = False
+
+    def initial_state(self, q, qd, ref_q, ref_qd):
+        return np.zeros(0)
 '''
 
 
@@ -314,6 +330,9 @@ def test_sys_exit_is_the_laws_failure(isolated_controllers: Any, laws: Path,
 @pytest.mark.parametrize(("cls", "says"), [
     ("NoSpec", "PlainParams.gain has no spec: declare it with controllers.param(...)"),
     ("NegativeExtra", "n_extra() must be an integer >= 0 (got -1)"),
+    # the fuzzer's finds: a state without the estimates ended in an internal error
+    ("ShortState", "initial_state returned shape (2,); expected (3,) real numbers"),
+    ("NoState", "initial_state returned shape (0,); expected (3,) real numbers"),
 ])
 def test_bad_declarations_are_one_line(isolated_controllers: Any, laws: Path,
                                        capsys: pytest.CaptureFixture[str], cls: str,

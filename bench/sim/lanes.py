@@ -27,6 +27,7 @@ from bench.sim.sensing import PositionSensor
 from bench.sim.setup import LoopSetup, Setup, gives_acceleration
 from benchcore.stacked import stack, take
 from controllers.base import Array, Controller
+from controllers.guard import check_initial_state
 
 #: ``MjData`` kept per model for the batches of a process (a batch owns them until the next)
 _DATAS: dict[int, tuple[mujoco.MjModel, list[mujoco.MjData]]] = {}
@@ -50,8 +51,9 @@ def start_episode(s: LoopSetup, ctrl: Controller | None, d: mujoco.MjData, rows:
         plant.disturb(d, s.disturbance)
     q0, qd0, _ = plant.read(d)
     q0, qd0 = q0.copy(), qd0.copy()
-    x0 = np.zeros(1) if ctrl is None else \
-        ctrl.initial_state(q0.copy(), qd0.copy(), Rq[a], Rqd[a])
+    x0 = np.zeros(1) if ctrl is None else check_initial_state(
+        ctrl.initial_state(q0.copy(), qd0.copy(), Rq[a], Rqd[a]), ctrl.p, ctrl.n_extra(),
+        str(getattr(ctrl, "label", None) or ctrl.name))
     if sensing is not None:
         sensing.sensor.reset()  # the noise streams start again
         sensing.reset(q0, qd0)
