@@ -4,6 +4,7 @@ time constant set at load (:func:`load_model`), one compiled model shared per co
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
@@ -13,6 +14,7 @@ import numpy as np
 
 from bench.errors import ConfigError
 from bench.resources import mjcf_dir
+from bench.sim.activation import early_under_rk4
 
 MJCF_DIR = mjcf_dir()  # the models of a checkout or of the installed wheel
 #: the run-level key ``integrator`` -> MuJoCo's integrator (docs/convergence.md)
@@ -72,3 +74,21 @@ def shared_model(
     against ≈ 5 ms for a whole 3-s episode at 8 ms, so the plants share the compiled model.
     """
     return load_model(scene, physics_dt, edit, fixed_friction)
+
+
+@lru_cache(maxsize=64)
+def with_integrator(m: mujoco.MjModel, name: str) -> mujoco.MjModel:
+    """A shared model (:func:`shared_model`) stepped by MuJoCo's integrator ``name`` (a key of
+    :data:`INTEGRATORS`), copied once per process and shared, read-only like the model it
+    copies. Under ``rk4`` the copy also computes every force from the current activation
+    (``actearly`` cleared: under RK4 it is a one-step lead, :mod:`bench.sim.activation`).
+
+    Copying a model costs ≈ 1 ms and the ``MjData`` of a new model ≈ 0.8 ms more: per episode
+    of a sweep that is about 6 % of a 3-s episode at 8 ms, which the shared copy saves.
+    """
+    out = copy.copy(m)
+    out.opt.integrator = INTEGRATORS[name]
+    if name == "rk4":
+        out.actuator_actearly[early_under_rk4(out)] = 0
+    return out
+

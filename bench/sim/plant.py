@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from bench.errors import ConfigError
 from bench.sim.activation import corrected_steps, early_under_rk4, rk4_scale
 from bench.sim.law import read_only
-from bench.sim.models import INTEGRATORS, shared_model
+from bench.sim.models import INTEGRATORS, shared_model, with_integrator
 from benchcore.indexing import as_slice
 
 Array = NDArray[np.float64]
@@ -87,6 +87,7 @@ class Plant(ABC):
         self.scene = scene
         m = shared_model(scene, physics_dt, edit, fixed_friction)
         self.model = copy.copy(m) if private else m
+        self._private = private
 
     #: views of the episode's arrays (of ``MjData`` or of the records), rebuilt on a copy
     _VIEWS = ("_qpos_live", "_qvel_live", "_ctrl_live", "_qpos_ro", "_qvel_ro", "_q_ro",
@@ -133,9 +134,11 @@ class Plant(ABC):
         """Step the plant with MuJoCo's integrator ``name`` (a key of :data:`INTEGRATORS`;
         ``None``: the scene file's, as loaded).
 
-        A shared model is read-only, so another integrator gets the plant its own copy of the
-        model (call this before the episode's first :meth:`data`). Under ``rk4`` the copy also
-        computes every force from the current activation (``actearly`` cleared,
+        A shared model is read-only, so another integrator gets the plant a copy of the
+        model, shared in turn by the plants of that model and integrator
+        (:func:`~bench.sim.models.with_integrator`; a private model is changed in place). Call
+        this before the episode's first :meth:`data`. Under ``rk4`` the copy also computes
+        every force from the current activation (``actearly`` cleared,
         :mod:`bench.sim.activation`).
 
         Raises:
@@ -149,7 +152,9 @@ class Plant(ABC):
         # under RK4 a force from the next activation (actearly) is a one-step lead: cleared
         early = early_under_rk4(self.model) if name == "rk4" else None
         if self.model.opt.integrator != want or (early is not None and early.any()):
-            self.model = copy.copy(self.model)
+            if not getattr(self, "_private", False):
+                self.model = with_integrator(self.model, name)
+                return
             self.model.opt.integrator = want
             if early is not None:
                 self.model.actuator_actearly[early] = 0
