@@ -70,7 +70,7 @@ def rank_of(S: Array) -> tuple[Array, Array, Array]:
     ev = np.linalg.eigvalsh(0.5 * (S + np.swapaxes(S, -1, -2)))
     top = ev[..., -1]
     rank = np.sum(ev > RANK_TOL * top[..., None], axis=-1)
-    return np.where(top > 0.0, rank, 0), ev[..., 0], top
+    return np.asarray(np.where(top > 0.0, rank, 0)), np.asarray(ev[..., 0]), np.asarray(top)
 
 
 @dataclass(frozen=True)

@@ -132,7 +132,7 @@ def start_pose(spec: RunSpec) -> str | None:
 
     if not hasattr(get_robot(spec["robot"]), "start_pose"):
         return None
-    robot = spec.robot.built  # <arm>.joints / <arm>.q0 applied
+    robot: Any = spec.robot.built  # <arm>.joints / <arm>.q0 applied
     q0 = ", ".join(f"{j} = {v:.6g}"
                    for j, v in zip(robot.info.joints, robot.start_pose(), strict=True))
     return f"# start pose q0 [rad, m]: {q0}"

@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import functools
 import json
-from collections.abc import Callable, Iterator, Mapping
-from typing import Any
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Any, cast
 
 from bench.evaluation.kinds.registry import Check, Where
 from bench.evaluation.kinds.rows import frozen
@@ -129,7 +129,7 @@ def check_coords(ch: Check) -> list[Coords]:
     for t in run_tables(ch):
         lab = run_labels(t)
         for m in metrics if lab is not None else ():
-            ns, us = metric_coords(m, lab)
+            ns, us = metric_coords(m, cast(Mapping[str, Any], lab))
             out.append((ns, us) if k is None else (ns[:k], us[:k]))
     return out
 
@@ -213,7 +213,7 @@ def written_coordinate(ch: Check) -> str | None:
 
 
 def coordinate_readings(ch: Check, measure: Callable[[Check], dict[str, Any]],
-                        family: list[Mapping[str, Any]] = ()) -> list[dict[str, Any]]:
+                        family: Sequence[Mapping[str, Any]] = ()) -> list[dict[str, Any]]:
     """The outcomes of a ``coord = "each"`` check on its other coordinates, one reading each,
     ``{reading: "on phi", value, holds[, missing], op, lo[, hi]}`` (named by the coordinate
     alone, so that the checks of a claim read on φ form one reading of it; the rule is the

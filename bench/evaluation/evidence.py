@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from bench.evaluation.kinds.fields import nonempty
@@ -140,7 +140,7 @@ def _log_scale(*vals: float) -> bool:
     return all(v > 0 and math.isfinite(v) for v in vals)
 
 
-def judge(cl: Mapping[str, Any], checks: list[Mapping[str, Any]],
+def judge(cl: Mapping[str, Any], checks: Sequence[Mapping[str, Any]],
           measure: Callable[[Check], dict[str, Any]], margin: float = MARGIN) -> dict[str, Any]:
     """The evidence of an evaluated claim: the class its explanation names, each experiment's
     outcome and the class the experiments support (module docstring).

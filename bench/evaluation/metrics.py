@@ -68,6 +68,7 @@ estimates, effort and chattering cover the same partial time.
 from __future__ import annotations
 
 import math
+from typing import Any, cast
 
 import numpy as np
 
@@ -185,6 +186,6 @@ def compute(ep: Episode, scenario: str = "", label: str = "") -> Metrics:
         # ∞ (never converged) is a value here, not a missing one: kept, not cleaned
         theta_conv_time=[convergence_time(t, th, theta_true) if p and dv is None else None],
         **saturation(u, ep.u_limits), rank_condition=rank_condition(ep),
-        **est,
-        **errors,
+        **cast(dict[str, Any], est),
+        **cast(dict[str, Any], errors),
     )

@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from bench.errors import ConfigError
@@ -283,7 +283,7 @@ def reversal(ch: Mapping[str, Any], table: Mapping[str, Any] | None) -> bool:
     return (below and v > table["above"]) or (above and v < table["below"])
 
 
-def parts(checks: list[Mapping[str, Any]]) -> dict[str, list[int]]:
+def parts(checks: Sequence[Mapping[str, Any]]) -> dict[str, list[int]]:
     """Which checks hold, which fail, which are not measured and which fail reversed
     (indices), what a "partly" consists of."""
     return {"hold": [i for i, c in enumerate(checks) if c["holds"] is True],

@@ -119,7 +119,8 @@ def identification_model(robot: str, friction: bool = True,
         raise ParameterError(f"robot {robot!r} is not an arm from a model file: identification "
                              "needs its base-parameter model")
     info = cls.inspect()
-    arm = bool(cls.Params().model_armature) if armature is None else bool(armature)
+    params: Any = cls.Params()
+    arm = bool(params.model_armature) if armature is None else bool(armature)
     return arm_model(info.model_file, info.gravity, info.joints, arm, friction,
                      cls.model_source)
 

@@ -94,7 +94,7 @@ def cell_table(rows: Sequence[dict[str, Any]], *, seed: int = 0,
                n_resamples: int = 2000) -> list[dict[str, Any]]:
     """One row per (cell, controller, coordinate): the cell's status, n, counts, and the
     coordinate's unit, median and its CI (clean only)."""
-    out = []
+    out: list[dict[str, Any]] = []
     for (cell, c), rs in _group(rows).items():
         st = cell_status(rs)
         for coord, cr in _by_coordinate(rs).items():
@@ -130,7 +130,7 @@ def scores(rows: Sequence[dict[str, Any]], reference: str = REFERENCE, *, seed: 
     cells = sorted({cell for cell, _ in by})
     ref_ok = {cell: cell_status(by.get((cell, reference), [])) == "clean" for cell in cells}
     rng = np.random.default_rng(seed)
-    out = []
+    out: list[dict[str, Any]] = []
     for law in laws:
         flags = {"diverged": 0, "saturated": 0, "missing": 0}
         pairs = []

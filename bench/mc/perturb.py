@@ -173,7 +173,7 @@ def check(specs: list[Perturbation], scenario: Scenario, controllers: list[str],
             raise _bad(p.key, p.text, f"is relative but the nominal value is {nominal!r}: "
                        f"it would draw 0 in every episode; use abs-uniform or choice")
         if found:
-            full = name if p.key != name else p.key
+            full = str(name) if p.key != name else p.key
             if full in names:
                 raise ConfigError(f"perturbation {p.key}: the same key as perturbation "
                                   f"{names[full]} ({full}); give it once")

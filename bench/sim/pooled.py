@@ -171,7 +171,7 @@ class PooledLanes(ManyLanes):
         if len(warned) != n0:
             del warned[n0:]
             counts = self._counts[self.act]
-            for j in np.flatnonzero(counts.any(axis=1)):
+            for j in map(int, np.flatnonzero(counts.any(axis=1))):
                 if int(self.act[j]) not in failed:
                     self._replay(int(self.act[j]), j)
         for b in failed:  # they kept their state: each fails as alone, and ends at this sample

@@ -185,7 +185,7 @@ def evaluate(chapter: str, rows: Mapping[tuple[str, float], Sequence[Mapping[str
     ``chosen`` cheapest converged setting (None: none converged), the declared ``default``
     and whether it is converged.
     """
-    settings = []
+    settings: list[dict[str, Any]] = []
     for integ in INTEGRATORS:
         for dt, fine_dt in itertools.pairwise(steps(integ)):
             coarse, fine = rows[(integ, dt)], rows[(integ, fine_dt)]

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -98,7 +98,7 @@ def run_identification_study(folder: Path, runner: Runner, name: str, robot: str
               tau + NOISE["tau"] * rng.standard_normal(tau.shape), log_job.run_id)
     model = plant.model()
     t0 = time.perf_counter()
-    res = identify(model, log, robot=robot, validate=VALIDATE)
+    res = identify(cast(Any, model), log, robot=robot, validate=VALIDATE)
     seconds = time.perf_counter() - t0
     truth = plant.theta_true()
     z = (res.theta - truth) / res.fit.se

@@ -241,9 +241,9 @@ def optimize_many(problems: Sequence[Problem], folder: Path, runner: Runner) -> 
     # every stored value re-checked against its run (cached: verified, not simulated)
     stored = [(s, s.stored_jobs()) for s in sessions]
     jobs = [job for _, pairs in stored for _, job in pairs]
-    rows = iter(runner(jobs) if jobs else [])
+    stored_rows = iter(runner(jobs) if jobs else [])
     for s, pairs in stored:
-        s.verify(pairs, [next(rows) for _ in pairs])
+        s.verify(pairs, [next(stored_rows) for _ in pairs])
     while True:
         batch = [(s, nxt) for s in sessions if (nxt := s.next()) is not None]
         if not batch:

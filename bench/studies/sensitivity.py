@@ -107,7 +107,7 @@ def ensemble_change(coarse: Sequence[Mapping[str, Any]], fine: Sequence[Mapping[
     return out
 
 
-def spread(rows: Sequence[Mapping[str, Any]], metric: str) -> list[tuple[float, ...]]:
+def spread(rows: Sequence[Mapping[str, Any]], metric: str) -> list[tuple[float, float, float]]:
     """Per coordinate, the members' (min, median, max) of ``metric`` (estimates as a share
     of |θ_i|): what a 1-nm change of the start does to one run's number."""
     vals = [_vector(r, metric) for r in rows]

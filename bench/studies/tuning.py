@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +83,7 @@ def format_tune(res: dict[str, Any]) -> str:
 JE_FROM_S = 2.0
 
 
-def je_defined(cfg: dict[str, Any]) -> tuple[bool, float]:
+def je_defined(cfg: Mapping[str, Any]) -> tuple[bool, float]:
     """Whether an episode of ``cfg`` has samples at t >= :data:`JE_FROM_S` (so J_e exists),
     and the time of its last sample [s] (the harness records ``round(duration / Ts)``
     samples at ``k Ts``)."""

@@ -32,7 +32,7 @@ def configured(cls: Any, joints: tuple[str, ...] | None,
     key = (tuple(joints) if joints is not None else None,
            tuple(sorted(q0.items())) if isinstance(q0, Mapping) else
            tuple(q0) if q0 is not None else None)
-    found = _CONFIGURED.get((cls, key))
+    found: Any = _CONFIGURED.get((cls, key))
     if found is None:
         attrs: dict[str, Any] = {"__module__": cls.__module__, "__doc__": cls.__doc__,
                                  "name": cls.name}

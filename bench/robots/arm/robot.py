@@ -117,7 +117,8 @@ class ArmRobot(Robot):
             raise ConfigError(f"robot {self.name!r}: its Params must have owner = "
                               f"{self.name!r} (has {self.Params.owner!r})")
         if params is not None:  # <arm>.joints / <arm>.q0: the arm itself is another
-            self.__class__ = type(self).configured(params.joints, params.q0)
+            p: Any = params
+            self.__class__ = type(self).configured(p.joints, p.q0)
         super().__init__(params, variant, trajectory, physics_dt)
         self.info = self.inspect()
         p = self.params
