@@ -48,8 +48,9 @@ def test_each_origin_is_marked(capsys, tmp_path):
     assert _origin(text, "kelly", "lambda") == ("10.0", "--set")  # the scenario's 25, overridden
     assert _origin(text, "kelly", "kv") == ("30.0", "--config")
     assert _origin(text, "kelly", "kp") == ("100.0", "controller default")
-    assert _origin(text, "", "control_period") == ("0.001", "scenario")
-    assert _origin(text, "", "physics_dt") == ("0.001", "default")
+    # the chapter-3 scenarios sample at 0.25 ms (docs/convergence.md, control sampling)
+    assert _origin(text, "", "control_period") == ("0.00025", "scenario")
+    assert _origin(text, "", "physics_dt") == ("0.00025", "scenario")
     assert _origin(text, "", "divergence_bound")[1] == "robot default"
     assert _origin(text, "", "omega0") == ("(unset)", "default")
     # without the user's keys the same values come from the scenario and the defaults

@@ -4,7 +4,10 @@ The harness at control period = physics step Δt: the law is evaluated at t_k, i
 over one semi-implicit Euler step, the controller state advanced by forward Euler. Every
 discrepancy with the continuous-time loop is therefore O(Δt); the tests below measure it at
 Δt = 1 ms, check that it halves at 0.5 ms, and that the Richardson extrapolation
-2·x(Δt/2) − x(Δt) removes it (to a few µm for Kelly, < 0.1 mm for Slotine-Li).
+2·x(Δt/2) − x(Δt) removes it (to a few µm for Kelly, < 0.1 mm for Slotine-Li). These tests
+measure the harness's discretisation, so they set Δt = 1 ms themselves (:data:`AT_1MS`): the
+chapter-3 scenarios' default is 0.25 ms since the control-sampling study
+(docs/convergence.md), which tests/test_oracles_rt_crossover.py checks at the default.
 """
 
 from __future__ import annotations
@@ -18,6 +21,9 @@ from bench.robots.rt_robot import rt_pick_place
 from controllers.kelly import Kelly
 from tests.oracles import rt_robot as A
 from tests.oracles.gains import AllGains as Gains
+
+#: the coarse rung of these discretisation tests: control period = physics step = 1 ms
+AT_1MS = {"control_period": 1e-3, "physics_dt": 1e-3}
 
 
 def test_harness_reference_is_section_3_2():
@@ -58,7 +64,7 @@ def test_exact_parameters_track_at_discretisation_level(run_scenario, controller
     """
     # computed torque holds its exact θ by itself (adapt is refused for a law without one)
     exact = {} if controller == "computed_torque" else {"theta0_fraction": 1.0, "adapt": False}
-    ep1 = run_scenario("rt-equivalent", controller, **exact)
+    ep1 = run_scenario("rt-equivalent", controller, **exact, **AT_1MS)
     ep2 = run_scenario("rt-equivalent", controller, **exact,
                        control_period=5e-4, physics_dt=5e-4)
     assert ep1.diverged is None and ep2.diverged is None
@@ -66,7 +72,7 @@ def test_exact_parameters_track_at_discretisation_level(run_scenario, controller
     e1, e2 = np.abs(ep1.error).max(0), np.abs(ep2.error).max(0)
     assert np.all(e1 < 3.0 * np.array(EXACT_MEASURED[controller])), e1
     np.testing.assert_allclose(e2 / e1, 0.5, rtol=0.05)
-    pd = np.abs(run_scenario("rt-equivalent", "pd").error).max(0)
+    pd = np.abs(run_scenario("rt-equivalent", "pd", **AT_1MS).error).max(0)
     assert np.all(50.0 * e1 < pd), (e1, pd)
 
 
@@ -81,7 +87,7 @@ CONV_MEASURED = {"kelly": (0.055, 0.0040), "slotine_li": (0.36, 0.013)}
 def test_estimates_converge_in_rt_equivalent(run_scenario, controller):
     """From 0 % the estimates reach θ = (15, 5, 25/3): within 1.2 % (Kelly) / 4 % (Slotine-Li)
     at 3 s (3× the measured 0.40 % / 1.3 %), and the error shrinks ≥ 5× from 1 s to 3 s."""
-    ep = run_scenario("rt-equivalent", controller)
+    ep = run_scenario("rt-equivalent", controller, **AT_1MS)
     assert ep.diverged is None
     rel = np.abs(ep.theta - A.THETA) / A.THETA
     at1, end = rel[np.searchsorted(ep.t, 1.0)].max(), rel[-1].max()
@@ -168,7 +174,7 @@ def test_harness_matches_continuous_closed_loop(run_scenario, case):
     """
     scenario, controller = case
     meas = CLOSED_MEASURED[case]
-    ep1 = run_scenario(scenario, controller)
+    ep1 = run_scenario(scenario, controller, **AT_1MS)
     ep2 = run_scenario(scenario, controller, control_period=5e-4, physics_dt=5e-4)
     assert ep1.config["control_period"] == ep1.config["physics_dt"] == 1e-3
     assert ep1.diverged is None and ep2.diverged is None

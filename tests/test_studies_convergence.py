@@ -51,6 +51,17 @@ def test_every_chapter_has_headline_runs_and_a_ladder() -> None:
     assert N.cost("rk4", 1e-3, 3.0) == 4 * N.cost("euler", 1e-3, 3.0) == 12000
 
 
+def test_a_chapter_that_samples_faster_gets_a_finer_ladder() -> None:
+    """Chapter 3 and Tar's RT runs sample at 0.25 ms: the ladder starts there (a physics step
+    cannot exceed the control period); the other chapters keep STEPS."""
+    assert N.ladder("4") == N.LADDER and N.ladder("arms") == N.LADDER
+    for ch in ("3", "tar"):
+        rungs = N.ladder(ch)
+        assert len(rungs) == len(N.LADDER)
+        assert [dt for i, dt in rungs if i == "rk4"] == [2.5e-4, 1.25e-4, 6.25e-5, 3.125e-5]
+        assert N.default_setting(ch) == ("rk4", 2.5e-4)
+
+
 #: one headline run per chapter; the chapters whose declared physics the study measured as not
 #: converged are strict xfails with the measured change (docs/convergence.md): they turn into
 #: failures when fixed, so that the mark is removed
@@ -166,6 +177,6 @@ def test_the_ladder_runs_in_one_call_each_rung_gets_its_rows(monkeypatch) -> Non
     chapter = next(iter(conv.CHAPTERS))
     res = conv.convergence(chapter, runner)
     assert len(calls) == 1 and calls[0] == res["runs"]
-    assert list(seen) == list(conv.LADDER)
+    assert list(seen) == list(conv.ladder(chapter))
     for (integ, dt), rows in seen.items():
         assert [r["run_id"] for r in rows] == [j.run_id for j in conv._jobs(chapter, integ, dt)]

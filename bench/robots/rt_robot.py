@@ -88,7 +88,7 @@ class RTRobotPlant(JointPlant):
 
         The Stribeck friction is MuJoCo's friction loss of the tendon ``r_friction`` whose
         level :meth:`update` sets to :func:`stribeck_level` of ṙ before every control period
-        (1 ms = the physics step in the chapter-3 scenarios), as the XY table's
+        (= the physics step in the chapter-3 scenarios, 0.25 ms), as the XY table's
         position-dependent friction does (bench/robots/xy_table_plant.py). The dry friction stays the
         engine's constraint, so the plant sticks at rest instead of chattering about ṙ = 0 as an
         explicit sign(ṙ) force in ``qfrc_applied`` would, and the only difference from the
@@ -285,17 +285,24 @@ class RTRobot(Robot):
 
 
 # --- the scenarios and sweeps of the RT robot (report 91.044 chapter 3, App. B; Tar ch. 4) ---
-# The report's chapter-3 simulations are continuous-time (AT-Matlab). They are sampled here at
-# 1 ms; `rt-equivalent-8ms` shows what the harness default of 8 ms does to the same loop. The
-# plant is integrated by MuJoCo's RK4 at 1 ms: the scene file's semi-implicit Euler at 1 ms
-# moves the late errors by up to 3× (Kelly's φ after 1 s: 0.487 mrad against 0.134 converged),
-# RK4 at 1 ms is converged on rt-equivalent (< 1e-6 on halving; docs/convergence.md).
-# SVD tunings: the measured q̈ (MuJoCo's at the sample) is the one the input of the period that
-# just ended produced, so the rule's b is off by one period's change of τ; near the rests of the
-# path (t = 1, 2, 3 s) σ_max(Ξ) ~ 1e-3 amplifies that; singular values below 3 are not inverted
-# (measured: estimates then stay within 4.2 %, 63–102 % without; see controllers/svd.py).
+# The report's chapter-3 simulations are continuous-time: AT-Matlab chooses its own integration
+# step (§3.4.2: "When the motor constants ... were chosen realistic, AT-Matlab would make the
+# time-integration step very small"). They are sampled here at T_s = 0.25 ms, the cheapest rung of
+# the control-sampling study (docs/convergence.md, "Chapter 3: the control sampling") at which
+# every late-window error (t >= 1 s, r and phi, Kelly and Slotine-Li; rt-equivalent, -b1, rt-motor,
+# rt-motor-friction) is within 10 % of continuous time (worst: 6.0 %; at 1 ms Slotine-Li's late phi
+# was +30 %, at 0.5 ms +12.9 %). `rt-equivalent-8ms` shows what the harness default of 8 ms does
+# to the same loop. The plant is integrated by MuJoCo's RK4 at physics_dt = T_s: the scene file's
+# semi-implicit Euler at 1 ms moves the late errors by up to 3x (Kelly's phi after 1 s: 0.487 mrad
+# against 0.134 converged); RK4 is converged (< 1 % on halving; docs/convergence.md).
+# Tar's runs on the RT robot (rt-disturbance, the T-* sweeps, the SVD/AID laws on rt-equivalent)
+# share this T_s. Tar's chapter 4 derives every law in continuous time and says of its
+# simulations only "To illustrate the operation of the original and modified controllers
+# simulation results are detailed in Appendix A.1. ... and in Appendix A.2." (§4.5.3; the
+# appendix is not in the seed): no sampling and no rate, so they are read as continuous-time
+# simulations, like chapter 3's, and get the same approximation of continuous time.
 _RT = {"robot": "rt_robot", "trajectory": "rt_pick_place", "duration": 3.0,
-       "control_period": 0.001, "integrator": "rk4", "svd_atol": 3.0}
+       "control_period": 2.5e-4, "physics_dt": 2.5e-4, "integrator": "rk4", "svd_atol": 3.0}
 sc, sw = ScenarioDecl.of, SweepDecl.of
 DECLARATIONS: tuple[Declaration, ...] = (
     sc("rt-equivalent", "91.044 §3.4.1", ("3.6", "3.7", "3.8", "3.9", "3.10"),
@@ -317,7 +324,8 @@ DECLARATIONS: tuple[Declaration, ...] = (
        **{"lambda": 25.0}),
     sc("rt-equivalent-8ms", "91.044 §3.4.1 at T_s = 8 ms", (),
        "rt-equivalent sampled at the harness default 8 ms (not in the report)",
-       chapter="3", **{**_RT, "control_period": 0.008}, variant="equivalent", **{"lambda": 25.0}),
+       chapter="3", **{**_RT, "control_period": 0.008, "physics_dt": 0.001}, variant="equivalent",
+       **{"lambda": 25.0}),
 
     # Tar §4.5.2: a constant force/torque no controller models, for the integrating-feedback claim
     # (T3). Chosen: F = 20 N, M = 10 N m, about a third of the RMS effort of rt-equivalent (65 N,
@@ -369,9 +377,10 @@ DECLARATIONS: tuple[Declaration, ...] = (
     sw("T11-disturbance-adapt", "rt-disturbance", "disturbance", ((0.0, 0.0), (20.0, 10.0)),
        ("kelly", "slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
        adapt=True),
-    # T1, T7's explanation: the same runs with control and physics step both 0.1 ms, ten times
-    # less change of τ per period between the q̈ the rule reads and the law's τ (the suspect
-    # was once the q̈ of the last physics step; the harness now reads it at the sample).
+    # T1, T7's explanation: the same runs with control and physics step both 0.1 ms, 2.5 times
+    # less change of τ per period than at the chapter's 0.25 ms (ten times less than at the 1 ms
+    # these claims were first measured at) between the q̈ the rule reads and the law's τ (the
+    # suspect was once the q̈ of the last physics step; the harness now reads it at the sample).
     sw("T1-fine-step", "rt-equivalent", "control_period", (1e-4,),
        ("slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
        theta0_fraction=0.5, physics_dt=1e-4),

@@ -4,7 +4,8 @@ A result is the model's only when it does not move with the physics step. Per ch
 chapter's headline scenarios × controllers (:data:`CHAPTERS`) run at every physics setting
 of :data:`LADDER`: MuJoCo's integrators (``euler``, the semi-implicit Euler of the RT robot's
 and the arms' scene files; ``implicitfast``, the XY table's; ``rk4``) at
-``physics_dt`` = 1, 1/2, 1/4, 1/8 ms, the control period unchanged. For every metric a claim
+``physics_dt`` = 1, 1/2, 1/4, 1/8 ms (scaled down by a power of two where a chapter
+samples faster: :func:`ladder`), the control period unchanged. For every metric a claim
 reads (:data:`ERROR_METRICS`, :data:`SHARE_METRICS`, :data:`ESTIMATE_METRICS`, ``J_e``) the
 change on the next refinement (the same integrator at half the step) is
 
@@ -150,6 +151,21 @@ def cost(integrator: str, physics_dt: float, duration: float) -> int:
     return round(duration / physics_dt) * STAGES[integrator]
 
 
+def ladder(chapter: str) -> tuple[tuple[str, float], ...]:
+    """The chapter's (integrator, physics_dt) rungs, coarsest first per integrator.
+
+    :data:`LADDER`, with its steps scaled by the power of two that makes the first rung divide
+    the shortest control period of the chapter's headline runs (a physics step cannot exceed
+    the control period). Chapter 3 and Tar's RT-robot runs sample at 0.25 ms (the
+    control-sampling study, docs/convergence.md), so their rungs are 0.25 … 1/32 ms; the other
+    chapters' are :data:`STEPS`.
+    """
+    ts = min(get_scenario(sc).effective(extra, c).timing.control_period
+             for sc, ctrls, extra in CHAPTERS[chapter] for c in ctrls)
+    scale = 2.0 ** -max(0, math.ceil(math.log2(STEPS[0] / ts) - 1e-9))
+    return tuple((i, dt * scale) for i, dt in LADDER)
+
+
 def _jobs(chapter: str, integrator: str, dt: float) -> list[Job]:
     """The chapter's headline runs at one physics setting."""
     out = []
@@ -186,8 +202,9 @@ def evaluate(chapter: str, rows: Mapping[tuple[str, float], Sequence[Mapping[str
     and whether it is converged.
     """
     settings: list[dict[str, Any]] = []
+    rungs = ladder(chapter)
     for integ in INTEGRATORS:
-        for dt, fine_dt in itertools.pairwise(steps(integ)):
+        for dt, fine_dt in itertools.pairwise([d for i, d in rungs if i == integ]):
             coarse, fine = rows[(integ, dt)], rows[(integ, fine_dt)]
             worst, where_ = 0.0, ""
             fam = dict.fromkeys(FLOORS, 0.0)
@@ -233,13 +250,14 @@ def convergence(chapter: str, runner: Runner) -> dict[str, Any]:
     """Run one chapter's ladder and return its table (:func:`evaluate`) and its text."""
     # every rung in one call of the runner: one pool, its workers busy to the last run
     # (a call per rung waited for each rung's slowest run with a worker idle)
-    ladder = {(integ, dt): _jobs(chapter, integ, dt) for integ, dt in LADDER}
-    got = iter(runner([j for js in ladder.values() for j in js]))
+    rungs = ladder(chapter)
+    jobs = {(integ, dt): _jobs(chapter, integ, dt) for integ, dt in rungs}
+    got = iter(runner([j for js in jobs.values() for j in js]))
     rows: dict[tuple[str, float], list[dict[str, Any]]] = {
-        k: [next(got) for _ in js] for k, js in ladder.items()}
+        k: [next(got) for _ in js] for k, js in jobs.items()}
     durations = [get_scenario(sc).effective(extra, c).timing.duration
                  for sc, ctrls, extra in CHAPTERS[chapter] for c in ctrls]
     res = evaluate(chapter, rows, durations)
     res["table"] = _table(chapter, res)
-    res["runs"] = [j.run_id for integ, dt in LADDER for j in _jobs(chapter, integ, dt)]
+    res["runs"] = [j.run_id for integ, dt in rungs for j in _jobs(chapter, integ, dt)]
     return res

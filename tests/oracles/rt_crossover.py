@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from tests.oracles.rt_robot import REFERENCE_BREAKS, THETA, forward_dynamics, reference
+from tests.oracles.rt_robot import KE, KT, LA, RA, REFERENCE_BREAKS, THETA, forward_dynamics, reference
 from tests.oracles.rt_robot import regressor as Y_of
 
 Array = NDArray[np.float64]
@@ -114,58 +114,83 @@ def _pack(t: Array, Z: Array, ref: Reference) -> dict[str, Array]:
             "extra": Z[:, 7:]}
 
 
+def _applied(u: Array, te: Array, qd: Array, motor: bool) -> tuple[Array, Array]:
+    """The generalised force on the plant and the motor states' derivative.
+
+    Without the motor the law's output ``u`` is the force (F, M). With it (§3.4.2) ``u`` is
+    the voltage u_r of eq. 3.15 on each joint and the force is the motor torque T_e:
+
+    .. math::
+
+        \\dot T_e = -\\frac{r_a}{l_a} T_e - \\frac{k_e k_t}{l_a}\\,\\omega
+        + \\frac{k_t}{l_a} u_r \\quad (3.15)
+
+    with ω the joint velocity q̇ (gear 1), r_a = 25, l_a = k_e = k_t = 1, T_e(0) = 0.
+    """
+    if not motor:
+        return u, np.zeros(0)
+    return te, -(RA / LA) * te - (KE * KT / LA) * qd + (KT / LA) * u
+
+
 def kelly(t_end: float = 3.0, *, g: KellyGains = KellyGains(), theta0: Array | None = None,
           ref: Reference = reference, dt: float = 1e-3, theta: Array = THETA,
-          rtol: float = 1e-10, atol: float = 1e-12) -> dict[str, Array]:
+          motor: bool = False, rtol: float = 1e-10, atol: float = 1e-12) -> dict[str, Array]:
     """Kelly's continuous closed loop from rest on the path (eqs. 2.2–2.5 as printed).
 
-    Returns ``t, q, qd, theta, e, ed`` and ``extra`` (= v) on the grid ``k dt`` [s, m/rad].
+    ``motor``: the law drives the DC motors of eq. 3.15 (:func:`_applied`; scenario
+    ``rt-motor``) instead of the joints.
+
+    Returns ``t, q, qd, theta, e, ed`` and ``extra`` (= v, then T_e with the motor) on the
+    grid ``k dt`` [s, m/rad].
     """
     p0 = np.zeros(3) if theta0 is None else np.asarray(theta0, float)
 
     def f(t: float, z: Array) -> Array:
-        q, qd, ph, v = z[:2], z[2:4], z[4:7], z[7:9]
+        q, qd, ph, v, te = z[:2], z[2:4], z[4:7], z[7:9], z[9:]
         qN, qNd, qNdd = ref(t)
         qe, qde = qN - q, qNd - qd
         fb = g.kv * qde + g.kp * qe
         Phi = Y_of(q, qd, qd - v, qNdd + fb)  # Φθ = H a + C(q, q̇)(q̇ − v)   (2.4)
-        tau = Phi @ ph  # (2.2)
-        qdd = forward_dynamics(q, qd, tau, theta)  # exact q̈ of the applied τ
+        force, ted = _applied(Phi @ ph, te, qd, motor)  # (2.2)
+        qdd = forward_dynamics(q, qd, force, theta)  # exact q̈ of the applied force
         vd = -g.lam * v - ((qNdd - qdd) + fb)  # (2.3)
         phd = -g.gamma_inv * (Phi.T @ v)  # (2.5)
-        return np.concatenate([qd, qdd, phd, vd])
+        return np.concatenate([qd, qdd, phd, vd, ted])
 
     q0, qd0, _ = ref(0.0)
     t = _grid(t_end, dt)
-    Z = _solve(f, np.concatenate([q0, qd0, p0, np.zeros(2)]), t, t_end, rtol, atol)
+    z0 = np.concatenate([q0, qd0, p0, np.zeros(4 if motor else 2)])
+    Z = _solve(f, z0, t, t_end, rtol, atol)
     return _pack(t, Z, ref)
 
 
 def slotine_li(t_end: float = 3.0, *, g: SlotineLiGains = SlotineLiGains(),
                theta0: Array | None = None, ref: Reference = reference, dt: float = 1e-3,
-               theta: Array = THETA, rtol: float = 1e-10, atol: float = 1e-12
-               ) -> dict[str, Array]:
+               theta: Array = THETA, motor: bool = False, rtol: float = 1e-10,
+               atol: float = 1e-12) -> dict[str, Array]:
     """Slotine-Li's continuous closed loop from rest on the path (eqs. 2.6–2.8).
 
-    Returns ``t, q, qd, theta, e, ed`` on the grid ``k dt`` (``extra`` empty).
+    ``motor``: as in :func:`kelly`. Returns ``t, q, qd, theta, e, ed`` on the grid ``k dt``
+    (``extra``: T_e with the motor, else empty).
     """
     p0 = np.zeros(3) if theta0 is None else np.asarray(theta0, float)
 
     def f(t: float, z: Array) -> Array:
-        q, qd, ph = z[:2], z[2:4], z[4:7]
+        q, qd, ph, te = z[:2], z[2:4], z[4:7], z[7:]
         qN, qNd, qNdd = ref(t)
         qe, qde = qN - q, qNd - qd
         qdr, qddr = qNd + g.lam * qe, qNdd + g.lam * qde
         s = qd - qdr
         Y = Y_of(q, qd, qdr, qddr)
-        tau = Y @ ph - g.kd * s  # (2.6, 2.7)
-        qdd = forward_dynamics(q, qd, tau, theta)
+        force, ted = _applied(Y @ ph - g.kd * s, te, qd, motor)  # (2.6, 2.7)
+        qdd = forward_dynamics(q, qd, force, theta)
         phd = -g.gamma_inv * (Y.T @ s)  # (2.8)
-        return np.concatenate([qd, qdd, phd])
+        return np.concatenate([qd, qdd, phd, ted])
 
     q0, qd0, _ = ref(0.0)
     t = _grid(t_end, dt)
-    Z = _solve(f, np.concatenate([q0, qd0, p0]), t, t_end, rtol, atol)
+    Z = _solve(f, np.concatenate([q0, qd0, p0, np.zeros(2 if motor else 0)]), t, t_end,
+               rtol, atol)
     return _pack(t, Z, ref)
 
 
