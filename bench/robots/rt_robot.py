@@ -301,6 +301,10 @@ class RTRobot(Robot):
 # simulation results are detailed in Appendix A.1. ... and in Appendix A.2." (§4.5.3; the
 # appendix is not in the seed): no sampling and no rate, so they are read as continuous-time
 # simulations, like chapter 3's, and get the same approximation of continuous time.
+# SVD tunings: the measured q̈ (MuJoCo's at the sample) is the one the input of the period that
+# just ended produced, so the rule's b is off by one period's change of τ; near the rests of the
+# path (t = 1, 2, 3 s) σ_max(Ξ) ~ 1e-3 amplifies that; singular values below 3 are not inverted
+# (measured at 1 ms: estimates then stay within 4.2 %, 63–102 % without; see controllers/svd.py).
 _RT = {"robot": "rt_robot", "trajectory": "rt_pick_place", "duration": 3.0,
        "control_period": 2.5e-4, "physics_dt": 2.5e-4, "integrator": "rk4", "svd_atol": 3.0}
 sc, sw = ScenarioDecl.of, SweepDecl.of
