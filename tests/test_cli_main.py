@@ -45,8 +45,9 @@ BAD = {
     "theta0-range": ([*RUN, "--set", "theta0_fraction=20"], ("theta0_fraction", "10")),
     "gamma-length": ([*RUN, "--set", "gamma_inv=[1,2]"], ("gamma_inv", "3")),
     "not-a-number": ([*RUN, "--set", "lambda=abc"], ("lambda", "abc")),
-    "non-multiple": ([*RUN, "--set", "control_period=0.0015"],
-                     ("control_period", "0.0015", "physics_dt")),
+    # rt-equivalent's physics_dt is 0.25 ms: 0.3 ms is not a multiple of it
+    "non-multiple": ([*RUN, "--set", "control_period=0.0003"],
+                     ("control_period", "0.0003", "physics_dt")),
     "non-multiple-dt": ([*RUN, "--set", "physics_dt=0.003"], ("physics_dt", "0.003")),
     "set-syntax": ([*RUN, "--set", "duration"], ("--set", "duration")),
     "missing-controller": (["run", "rt-equivalent", "--json"], ("--controller",)),

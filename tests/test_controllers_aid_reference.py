@@ -1,6 +1,7 @@
 """The project's ``aid`` against an independent AID closed loop (tests/oracles/aid_closed_loop.py).
 
-Scenario ``rt-equivalent`` (RT robot, 1 ms, ideal sensing, K_P = 100, K_D = 20, Γ⁻¹ = 100,
+Scenario ``rt-equivalent`` at 1 ms (set here: the scenario samples at 0.25 ms since the
+control-sampling study of docs/convergence.md; the oracle's sampled loop is at 1 ms), ideal sensing, K_P = 100, K_D = 20, Γ⁻¹ = 100,
 Q = I) from 50 % initial estimates, where θ̂2 moves away from the truth (docs/aid_investigation.md).
 
 * The project's run is the oracle's *sampled* loop (MuJoCo's semi-implicit Euler, forward-Euler
@@ -38,7 +39,7 @@ def project(run_scenario):
     semi-implicit Euler (the scheme the sampled reference replicates; chapter 3 runs RK4,
     docs/convergence.md)."""
     ep = run_scenario("rt-equivalent", "aid", theta0_fraction=0.5, duration=T,
-                      integrator="euler")
+                      integrator="euler", control_period=1e-3, physics_dt=1e-3)
     assert ep.diverged is None
     np.testing.assert_allclose(ep.theta[0], TH0, rtol=1e-15)
     return ep

@@ -315,7 +315,8 @@ def test_bad_reference(isolated_controllers: Any, capsys: pytest.CaptureFixture[
     ("CtorFails", "the constructor failed: ValueError: the gain table is missing"),
     ("TauShape", "law returned tau of shape (3,) at sample 0 (t = 0 s); expected (2,)"),
     ("XdotShape", "law returned xdot of shape (5,) at sample 0 (t = 0 s); expected (3,)"),
-    ("Raises", "law failed at sample 100 (t = 0.1 s): ZeroDivisionError: a bug of the user"),
+    # rt-motor samples at 0.25 ms: t = 0.1 s is sample 400
+    ("Raises", "law failed at sample 400 (t = 0.1 s): ZeroDivisionError: a bug of the user"),
 ])
 def test_bad_class(isolated_controllers: Any, capsys: pytest.CaptureFixture[str],
                    bad_file: Path, cls: str, says: str) -> None:
@@ -331,7 +332,7 @@ def test_non_finite_output_ends_the_run_as_diverged(isolated_controllers: Any, b
     met = json.loads(out)
     assert (rc, err) == (0, "")
     assert met["diverged"] is True and met["complete"] is False
-    assert met["diverged_at"] == pytest.approx(0.2, abs=1e-9)  # the first NaN sample (1 ms)
+    assert met["diverged_at"] == pytest.approx(0.2, abs=1e-9)  # the first NaN sample
     assert "non-finite" in met["diverged_reason"] and met["rms_error"] == [None, None]
 
 

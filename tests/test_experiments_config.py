@@ -204,7 +204,9 @@ def test_bad_ctrl_warning_ends_the_run_as_diverged(capfd):
 
 
 def test_diverged_at_is_the_first_warning_not_the_error_bound():
-    cfg = get_scenario("rt-equivalent").effective({"lambda": 1e4}, "kelly")
+    # at 1 ms (the time below was measured there; rt-equivalent samples at 0.25 ms)
+    cfg = get_scenario("rt-equivalent").effective(
+        {"lambda": 1e4, "control_period": 1e-3, "physics_dt": 1e-3}, "kelly")
     ep = run_episode(cfg, "kelly")
     assert ep.diverged is not None and "mjWARN" in ep.diverged["reason"]
     assert ep.diverged["time"] == pytest.approx(0.012, abs=2e-3)

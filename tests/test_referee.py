@@ -265,15 +265,16 @@ def test_a_law_cannot_write_into_the_record(isolated_controllers: Any, laws: Pat
 
 
 @pytest.mark.parametrize(("cls", "says"), [
-    ("Short", "tau of shape (1,) at sample 100 (t = 0.1 s); expected (2,)"),
-    ("Long", "tau of shape (3,) at sample 100 (t = 0.1 s); expected (2,)"),
-    ("Complex", "tau of type complex128 at sample 100 (t = 0.1 s); expected real numbers"),
-    ("Str", "tau of type <U1 at sample 100 (t = 0.1 s); expected real numbers"),
-    ("Obj", "tau of type object at sample 100 (t = 0.1 s); expected real numbers"),
-    ("Xdot", "xdot of shape (4,) at sample 100 (t = 0.1 s); expected (3,)"),
-    ("Column", "tau of shape (2, 1) at sample 100 (t = 0.1 s); expected (2,)"),
-    ("Scalar", "tau of shape () at sample 100 (t = 0.1 s); expected (2,)"),
-    ("Triple", "must return (tau, xdot), got tuple of 3 at sample 100 (t = 0.1 s)"),
+    # rt-motor samples at 0.25 ms: t = 0.1 s is sample 400
+    ("Short", "tau of shape (1,) at sample 400 (t = 0.1 s); expected (2,)"),
+    ("Long", "tau of shape (3,) at sample 400 (t = 0.1 s); expected (2,)"),
+    ("Complex", "tau of type complex128 at sample 400 (t = 0.1 s); expected real numbers"),
+    ("Str", "tau of type <U1 at sample 400 (t = 0.1 s); expected real numbers"),
+    ("Obj", "tau of type object at sample 400 (t = 0.1 s); expected real numbers"),
+    ("Xdot", "xdot of shape (4,) at sample 400 (t = 0.1 s); expected (3,)"),
+    ("Column", "tau of shape (2, 1) at sample 400 (t = 0.1 s); expected (2,)"),
+    ("Scalar", "tau of shape () at sample 400 (t = 0.1 s); expected (2,)"),
+    ("Triple", "must return (tau, xdot), got tuple of 3 at sample 400 (t = 0.1 s)"),
 ])
 def test_every_output_is_checked(isolated_controllers: Any, laws: Path,
                                  capsys: pytest.CaptureFixture[str], cls: str,
@@ -315,7 +316,7 @@ def test_prints_go_to_the_record_not_to_stdout(isolated_controllers: Any, laws: 
 
 
 @pytest.mark.parametrize(("cls", "says"), [
-    ("Exit0", "law called sys.exit(0) at sample 100 (t = 0.1 s)"),
+    ("Exit0", "law called sys.exit(0) at sample 400 (t = 0.1 s)"),
     ("Exit3", "the constructor called sys.exit(3)"),
 ])
 def test_sys_exit_is_the_laws_failure(isolated_controllers: Any, laws: Path,

@@ -36,8 +36,15 @@ KALMAN = {"observer": "kalman", "kalman.gain": "dare", "input_delay": 1,
 SKIP = ("wall_time_s", "config")
 
 
+#: the RT robot's scenarios at 1 ms: the sample counts and divergence times below were measured
+#: there, and the batch's identity with single runs does not depend on the rate (the chapter-3
+#: scenarios sample at 0.25 ms since docs/convergence.md's control-sampling study)
+AT_1MS = {"control_period": 1e-3, "physics_dt": 1e-3}
+
+
 def _cfg(scenario: str, controller: str, over: dict[str, Any]) -> Any:
-    return get_scenario(scenario).effective(over, controller)
+    pin = AT_1MS if scenario.startswith("rt-") else {}
+    return get_scenario(scenario).effective({**pin, **over}, controller)
 
 
 def _assert_same(alone: Any, batched: Any, label: str) -> None:
