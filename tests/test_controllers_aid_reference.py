@@ -1,8 +1,9 @@
 """The project's ``aid`` against an independent AID closed loop (tests/oracles/aid_closed_loop.py).
 
-Scenario ``rt-equivalent`` at 1 ms (set here: the scenario samples at 0.25 ms since the
-control-sampling study of docs/convergence.md; the oracle's sampled loop is at 1 ms), ideal sensing, K_P = 100, K_D = 20, Γ⁻¹ = 100,
-Q = I) from 50 % initial estimates, where θ̂2 moves away from the truth (docs/aid_investigation.md).
+Scenario ``rt-equivalent`` (RT robot, ideal sensing, K_P = 100, K_D = 20, Γ⁻¹ = 100, Q = I)
+at 1 ms, set here (the oracle's sampled loop is at 1 ms; the scenario samples at 0.25 ms since
+the control-sampling study of docs/convergence.md), from 50 % initial estimates, where θ̂2
+moves away from the truth (docs/aid_investigation.md).
 
 * The project's run is the oracle's *sampled* loop (MuJoCo's semi-implicit Euler, forward-Euler
   estimates, q̈ of the sample's state under the input held over the period that just ended,
