@@ -292,9 +292,8 @@ class RTRobot(Robot):
 # every late-window error (t >= 1 s, r and phi, Kelly and Slotine-Li; rt-equivalent, -b1, rt-motor,
 # rt-motor-friction) is within 10 % of continuous time (worst: 6.0 %; at 1 ms Slotine-Li's late phi
 # was +30 %, at 0.5 ms +12.9 %). `rt-equivalent-8ms` shows what the harness default of 8 ms does
-# to the same loop. The plant is integrated by MuJoCo's RK4 at physics_dt = T_s: the scene file's
-# semi-implicit Euler at 1 ms moves the late errors by up to 3x (Kelly's phi after 1 s: 0.487 mrad
-# against 0.134 converged); RK4 is converged (< 1 % on halving; docs/convergence.md).
+# to the same loop. The plant: MuJoCo's RK4 at physics_dt = T_s, converged (docs/convergence.md;
+# the scene's semi-implicit Euler at 1 ms moved Kelly's late phi error from 0.134 to 0.487 mrad).
 # Tar's runs on the RT robot (rt-disturbance, the T-* sweeps, the SVD/AID laws on rt-equivalent)
 # share this T_s. Tar's chapter 4 derives every law in continuous time and says of its
 # simulations only "To illustrate the operation of the original and modified controllers
@@ -381,10 +380,9 @@ DECLARATIONS: tuple[Declaration, ...] = (
     sw("T11-disturbance-adapt", "rt-disturbance", "disturbance", ((0.0, 0.0), (20.0, 10.0)),
        ("kelly", "slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
        adapt=True),
-    # T1, T7's explanation: the same runs with control and physics step both 0.1 ms, 2.5 times
-    # less change of τ per period than at the chapter's 0.25 ms (ten times less than at the 1 ms
-    # these claims were first measured at) between the q̈ the rule reads and the law's τ (the
-    # suspect was once the q̈ of the last physics step; the harness now reads it at the sample).
+    # T1, T7's explanation: the same runs with control and physics step both 0.1 ms, 2.5× less
+    # change of τ per period than at 0.25 ms (10× less than the 1 ms first used) between the q̈
+    # the rule reads and the law's τ (once the q̈ of the last physics step; now at the sample).
     sw("T1-fine-step", "rt-equivalent", "control_period", (1e-4,),
        ("slotine_li", "slotine_li_svd", "aid", "aid_svd"), (), chapter="tar",
        theta0_fraction=0.5, physics_dt=1e-4),
