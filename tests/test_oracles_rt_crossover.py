@@ -146,13 +146,16 @@ def test_default_late_errors_agree_with_continuous_time(run_scenario, scenario,
                                rtol=0.10)
 
 
-def test_one_ms_sampling_missed_the_requirement(oracle, project_1ms, project_euler) -> None:
-    """Why the default T_s is not 1 ms: there Slotine-Li's late φ error is 30 % above the
-    continuous loop (0.617 against 0.475 mrad; r +6.6 %); Kelly's (+1.4 %, −9.6 %) was inside.
-    The scene's Euler at 1 ms gave Kelly (0.2149, 0.4874) mm/mrad: φ +228 %."""
+def test_the_coarser_rungs_missed_the_requirement(oracle, project_1ms, project_half,
+                                                  project_euler) -> None:
+    """Why the default T_s is neither 1 ms nor 0.5 ms (the rungs above 0.25 ms of the study):
+    Slotine-Li's late φ error is 30 % above the continuous loop at 1 ms (0.617 against
+    0.475 mrad; r +6.6 %) and 12.9 % above at 0.5 ms; Kelly's (+1.4 %, −9.6 %) was inside at
+    1 ms. The scene's Euler at 1 ms gave Kelly (0.2149, 0.4874) mm/mrad: φ +228 %."""
     t = oracle[0]
     np.testing.assert_allclose(_late_rms(t, project_1ms[1]), _late_rms(t, oracle[1]), rtol=0.10)
     assert _late_rms(t, project_1ms[2])[1] > 1.25 * _late_rms(t, oracle[2])[1]
+    assert _late_rms(t, project_half[2])[1] > 1.10 * _late_rms(t, oracle[2])[1]
     assert _late_rms(t, project_euler[1])[1] > 3.0 * _late_rms(t, oracle[1])[1]
 
 
