@@ -169,3 +169,31 @@ def test_the_ladder_runs_in_one_call_each_rung_gets_its_rows(monkeypatch) -> Non
     assert list(seen) == list(conv.LADDER)
     for (integ, dt), rows in seen.items():
         assert [r["run_id"] for r in rows] == [j.run_id for j in conv._jobs(chapter, integ, dt)]
+
+
+def test_sensitivity_at_another_setting_runs_every_job_there() -> None:
+    """sensitivity(chapter, runner, setting): the twins and the ensembles at the setting asked
+    for (its integrator, Δt and Δt/2), not at the declared one; a run whose twin moves a metric
+    by ≥ 1 % gets its K members at both steps."""
+    from bench.studies import sensitivity as S
+
+    seen: list[dict] = []
+
+    def runner(jobs):
+        out = []
+        for j in jobs:
+            seen.append(dict(j.overrides))
+            off = j.overrides.get("q0_offset")
+            # the first headline run is sensitive: an offset moves its error by 2 %
+            moved = off is not None and j.run.scenario == "xy-exp-rigid-diagonal" \
+                and j.run.controller == "kelly"
+            out.append(_row(run_id=j.run_id, rms_error=[1.02e-3 if moved else 1e-3]))
+        return out
+
+    res = S.sensitivity("5", runner, ("rk4", 2.5e-4))
+    assert [e["sensitive"] for e in res] == [True, False, False, False]
+    assert all(o["integrator"] == "rk4" for o in seen)
+    assert {o["physics_dt"] for o in seen} == {2.5e-4, 1.25e-4}
+    # 4 runs + 4 twins + one run's members at both steps
+    assert len(seen) == 8 + 2 * S.K_MEMBERS
+    assert res[0]["converged"]  # the members agree with each other at both steps

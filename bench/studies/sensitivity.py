@@ -130,10 +130,12 @@ def _ensemble_jobs(job: Job, dt: float, tag: str, offsets: Sequence[Any]) -> lis
     return out
 
 
-def sensitivity(chapter: str, runner: Runner) -> list[dict[str, Any]]:
-    """At the chapter's declared setting, each headline run's twin; for a sensitive run its
+def sensitivity(chapter: str, runner: Runner,
+                setting: tuple[str, float] | None = None) -> list[dict[str, Any]]:
+    """At the chapter's declared setting (or at ``setting`` = (integrator, physics_dt [s]),
+    e.g. a finer one, docs/convergence.md), each headline run's twin; for a sensitive run its
     ensemble at Δt and Δt/2 (:func:`ensemble_change`) and its spread (see the docs)."""
-    integ, dt = default_setting(chapter)
+    integ, dt = default_setting(chapter) if setting is None else setting
     out = []
     base = _jobs(chapter, integ, dt)
     rows = runner(base)
