@@ -62,10 +62,15 @@ CASES = [
     # its RK4 1 ms (measured 2.1e-4), chapter 4 at RK4 0.25 ms (measured 9.4e-3)
     pytest.param("rt-motor-friction", "slotine_li", {}, id="3-friction"),
     pytest.param("xy-sim", "slotine_li", {}, id="4"),
+    # chapter 5: the encoders' counts turn the physics error at the samples (0.1-6 µm, first
+    # order: the friction's stick-slip) into count flips; the true path passes 2.3 nm from a
+    # count boundary. Measured over the four headline runs: the worst change on halving is
+    # 1.7-26 (θ̂ drift; errors 3.2-8.9 %) at every RK4 step from 1 to 1/16 ms and 2.1-18
+    # (errors 13-18 %) for implicitfast/implicit to 1/8 ms; the ensemble rule fails at every
+    # one of them too (docs/convergence.md, "Chapter 5: where the step enters")
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
-        strict=True, reason=NOT_CONVERGED + ": implicitfast 1 ms; also under the ensemble rule "
-        "(hf_theta −31 %, θ̂ drift ×0.85 … ×22 at a 1-nm ensemble's spread); with the friction "
-        "time constant fixed, θ̂ drift 42–735 % and errors 2.7–11 % at every RK4 step to 1/16 ms")),
+        strict=True, reason=NOT_CONVERGED + ": implicitfast 1 ms (θ̂ drift 76 %); the "
+        "ensemble rule fails at every setting tried (RK4 to 1/16 ms, implicit(fast) to 1/8 ms)")),
     # Tar's SVD laws at the chapter's RK4 1 ms, q̈ read at the sample (measured: 1e-9 on
     # halving; with the one-step-old q̈ it took RK4 at 1/16 ms for 0.58 %)
     pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar"),
@@ -88,6 +93,24 @@ def test_declared_physics_is_converged(run_scenario, scenario, controller, extra
         rows.append({**compute(ep, scenario).to_dict(), "run_id": scenario})
     worst = max(N.change(*rows).values())
     assert worst < N.TOL, f"{scenario}/{controller}: {worst:.3g}"
+
+
+def test_chapter5_without_the_encoders_counts_is_converged_at_rk4_half_ms(run_scenario) -> None:
+    """The diagnosis of chapter 5 (docs/convergence.md): with the same loop but unquantised
+    encoder readings (``encoder_counts`` = 0; Kalman observer, motor lag, harmonic friction and
+    8-ms sampling kept), RK4 at 0.5 ms meets the single-run rule (measured: 0.23 % on this run,
+    0.82 % at most over chapter 5's four runs), while the quantised run moves by 76 % at the
+    declared implicitfast 1 ms and by 42-735 % at every RK4 step: the step enters through the
+    counts."""
+    from bench.evaluation.metrics import compute
+
+    sc = "xy-exp-rigid-diagonal"
+    rows = []
+    for step in (5e-4, 2.5e-4):
+        ep = run_scenario(sc, "kelly", integrator="rk4", physics_dt=step, encoder_counts=0)
+        rows.append({**compute(ep, sc).to_dict(), "run_id": sc})
+    worst = max(N.change(*rows).values())
+    assert worst < N.TOL, f"{sc}/kelly without counts: {worst:.3g}"
 
 
 # --- sensitive runs: the twin and the ensemble rule (bench/studies/sensitivity.py) ----------
