@@ -17,6 +17,12 @@ and its 95 % percentile bootstrap interval [lo, hi] over paired resamples of the
 metric is converged when :math:`|r| <` 1 % or :math:`0 \\in [lo, hi] \\subset`
 (−10 %, 10 %). The rule was declared in docs/convergence.md ("Sensitive runs") before its
 results.
+
+The second rule, *indistinguishable starts* (:func:`count_ensemble`; declared after the first
+failed on chapter 5, before its own results): the same statistic on :data:`K_COUNT` members of
+every headline run, started :math:`c_i u_{ji}` off on axis i, with :math:`c_i` the axis's
+encoder count in position units (:func:`count_quanta`) and :math:`u_{ji}` uniform in
+[−½, ½) (:func:`count_offsets`): starts the encoders cannot tell apart.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.errors import ConfigError
 from bench.experiments.runid import RunId
 from bench.experiments.scenarios import get_scenario
 from bench.studies.convergence import (
@@ -52,12 +59,36 @@ K_MEMBERS, BOOTSTRAP, BOOT_SEED = 16, 2000, 20240
 #: a metric whose median difference is within the sampling uncertainty: its 95 % interval
 #: contains 0 and lies inside ±ENSEMBLE_RESOLUTION (relative, like Δ)
 ENSEMBLE_RESOLUTION = 0.10
+#: the second rule's members and the seed of its table u_j in [−½, ½)
+K_COUNT, COUNT_SEED = 32, 20250
 
 
 def ensemble_offsets(n_axes: int, k: int = K_MEMBERS) -> list[list[float]]:
     """The members' ``q0_offset`` [m or rad]: δ times a fixed seeded table in [−1, 1]."""
     z = np.random.default_rng(BOOT_SEED).uniform(-1.0, 1.0, (k, n_axes))
     return (DELTA * z).tolist()
+
+
+def count_quanta(scenario: str, controller: str, overrides: Mapping[str, Any]) -> list[float]:
+    """Per axis, one encoder count in position units, :math:`c_i = s_i 2\\pi / N` [m or rad]
+    (N the run's ``encoder_counts``, :math:`s_i` its axis's encoder scale), read from the run's
+    encoder configuration; a run without quantised encoders has no count (``ConfigError``)."""
+    spec = get_scenario(scenario).effective(dict(overrides), controller)
+    enc, robot = spec.sensing.encoder, spec.robot.built
+    if enc is None or not enc.counts:
+        raise ConfigError(f"{scenario}/{controller}: encoder_counts must be >= 1 for an "
+                          f"ensemble over one count (got {None if enc is None else enc.counts})")
+    scales = robot.encoder_scales()
+    n = robot.model().n
+    return [float(s) * 2.0 * math.pi / enc.counts
+            for s in (scales if scales is not None else np.ones(n))]
+
+
+def count_offsets(quanta: Sequence[float], k: int = K_COUNT) -> list[list[float]]:
+    """The second rule's members' ``q0_offset`` [m or rad]: :math:`c_i u_{ji}`, with
+    :math:`u_{ji}` a fixed seeded table uniform in [−½, ½) (the same at every step)."""
+    u = np.random.default_rng(COUNT_SEED).uniform(-0.5, 0.5, (k, len(quanta)))
+    return (u * np.asarray(quanta, dtype=float)).tolist()
 
 
 def sensitive(base: Mapping[str, Any], twin: Mapping[str, Any]) -> bool:
@@ -109,7 +140,8 @@ def ensemble_change(coarse: Sequence[Mapping[str, Any]], fine: Sequence[Mapping[
 
 def spread(rows: Sequence[Mapping[str, Any]], metric: str) -> list[tuple[float, float, float]]:
     """Per coordinate, the members' (min, median, max) of ``metric`` (estimates as a share
-    of |θ_i|): what a 1-nm change of the start does to one run's number."""
+    of |θ_i|): what the members' change of the start (1 nm, or within one count) does to
+    one run's number."""
     vals = [_vector(r, metric) for r in rows]
     out = []
     for i in range(len(vals[0]) if vals and vals[0] else 0):
@@ -158,6 +190,33 @@ def sensitivity(chapter: str, runner: Runner,
     return out
 
 
+def count_ensemble(chapter: str, runner: Runner,
+                   setting: tuple[str, float] | None = None) -> list[dict[str, Any]]:
+    """The second rule (indistinguishable starts) at the chapter's declared setting or at
+    ``setting`` = (integrator, physics_dt [s]): every headline run's :data:`K_COUNT` members
+    (:func:`count_offsets` of its :func:`count_quanta`) at Δt and Δt/2, the rule of
+    :func:`ensemble_change` and the members' spread at Δt. All members go to ``runner`` at
+    once."""
+    integ, dt = default_setting(chapter) if setting is None else setting
+    base = _jobs(chapter, integ, dt)
+    members = []
+    for job in base:
+        offs = count_offsets(count_quanta(job.run.scenario, job.run.controller, job.overrides))
+        members.append((_ensemble_jobs(job, dt, f"N{chapter}-cnt", offs),
+                        _ensemble_jobs(job, dt / 2, f"N{chapter}-cnt", offs)))
+    rows = runner([j for pair in members for jobs in pair for j in jobs])
+    out, at = [], 0
+    for job, (coarse_jobs, fine_jobs) in zip(base, members, strict=True):
+        coarse = rows[at:at + len(coarse_jobs)]
+        fine = rows[at + len(coarse_jobs):at + len(coarse_jobs) + len(fine_jobs)]
+        at += len(coarse_jobs) + len(fine_jobs)
+        ens = ensemble_change(coarse, fine)
+        out.append({"run": f"{job.run.scenario}/{job.run.controller}", "ensemble": ens,
+                    "converged": all(v["converged"] for v in ens.values()),
+                    "spread": {m: spread(coarse, m) for m in metrics_read()}})
+    return out
+
+
 def with_sensitivity(chapter: str, runner: Runner, res: dict[str, Any]) -> dict[str, Any]:
     """Add the chapter's :func:`sensitivity` to its convergence table ``res``, and the
     declared setting's verdict under both rules (``default.converged_with_ensembles``): the
@@ -176,6 +235,12 @@ def with_sensitivity(chapter: str, runner: Runner, res: dict[str, Any]) -> dict[
         f"  {e['run']}: twin {e['twin_change']:.2e}, "
         + (f"sensitive, ensemble {'converged' if e['converged'] else 'NOT converged'}"
            if e["sensitive"] else "not sensitive") for e in sens)
+    if chapter == "5":  # the second rule: declared for chapter 5's encoders (docs)
+        res["count_ensemble"] = cnt = count_ensemble(chapter, runner)
+        res["default"]["converged_with_count_ensembles"] = all(e["converged"] for e in cnt)
+        res["table"] += "\n" + "\n".join(
+            f"  {e['run']}: over one count, ensemble "
+            f"{'converged' if e['converged'] else 'NOT converged'}" for e in cnt)
     return res
 
 
