@@ -220,3 +220,55 @@ def test_sensitivity_at_another_setting_runs_every_job_there() -> None:
     # 4 runs + 4 twins + one run's members at both steps
     assert len(seen) == 8 + 2 * S.K_MEMBERS
     assert res[0]["converged"]  # the members agree with each other at both steps
+
+
+def test_the_count_members_span_one_encoder_count_read_from_the_run() -> None:
+    """The second rule's members (indistinguishable starts): per axis c_i·u_j with c_i the
+    axis's encoder count in position units, 2π r_i / N, read from the run's encoders (chapter
+    5: 2000 counts/rev, r_x = 7.093 mm, r_y = 8.07 mm), u_j a fixed table in [−½, ½)."""
+    from bench.errors import ConfigError
+    from bench.robots.xy_table_values import VALUES as XY_VALUES
+    from bench.studies import sensitivity as S
+
+    c = S.count_quanta("xy-exp-rigid-diagonal", "kelly", {})
+    assert c == pytest.approx([2 * math.pi * XY_VALUES.r_x / 2000,
+                               2 * math.pi * XY_VALUES.r_y / 2000], rel=1e-12)
+    # the count follows the run's configuration, not a constant
+    assert S.count_quanta("xy-exp-rigid-diagonal", "kelly", {"encoder_counts": 4000}) == \
+        pytest.approx([x / 2 for x in c], rel=1e-12)
+    off = np.array(S.count_offsets(c))
+    assert off.shape == (S.K_COUNT, 2) and off.tolist() == S.count_offsets(c)
+    assert np.all(np.abs(off) <= 0.5 * np.array(c)) and np.all(off < 0.5 * np.array(c))
+    # they spread over the count (not a few nanometres): the extremes reach past ±0.4 count
+    assert np.all(off.max(axis=0) > 0.4 * np.array(c)) and np.all(off.min(axis=0) < -0.4 * np.array(c))
+    with pytest.raises(ConfigError, match="encoder_counts"):
+        S.count_quanta("xy-exp-rigid-diagonal", "kelly", {"encoder_counts": 0})
+
+
+def test_count_ensemble_runs_every_headline_run_at_both_steps_paired() -> None:
+    """count_ensemble: every headline run (sensitive or not) gets K_COUNT members at Δt and
+    Δt/2 with the same offsets; a step that shifts one run's members by 5 % fails it."""
+    from bench.studies import sensitivity as S
+
+    seen: list = []
+
+    def runner(jobs):
+        out = []
+        for j in jobs:
+            seen.append(dict(j.overrides))
+            off = j.overrides["q0_offset"]
+            v = 1e-3 * (1 + 100.0 * off[0])  # the metric depends on the start (≈ ±0.1 %)
+            if j.run.controller == "slotine_li" and j.overrides["physics_dt"] < 2e-4:
+                v *= 1.05
+            out.append(_row(run_id=j.run_id, rms_error=[v]))
+        return out
+
+    res = S.count_ensemble("5", runner, ("rk4", 2.5e-4))
+    assert len(seen) == 4 * 2 * S.K_COUNT
+    assert {o["physics_dt"] for o in seen} == {2.5e-4, 1.25e-4}
+    for dt in (2.5e-4, 1.25e-4):
+        offs = [o["q0_offset"] for o in seen if o["physics_dt"] == dt]
+        assert offs[:S.K_COUNT] == S.count_offsets(S.count_quanta("xy-exp-rigid-diagonal",
+                                                                  "kelly", {}))
+    assert [e["converged"] for e in res] == [True, False, True, False]
+    assert res[1]["ensemble"]["rms_error"]["rel"] == pytest.approx(0.05 / 1.05, rel=0.05)
