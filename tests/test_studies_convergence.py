@@ -67,10 +67,16 @@ CASES = [
     # count boundary. Measured over the four headline runs: the worst change on halving is
     # 1.7-26 (θ̂ drift; errors 3.2-8.9 %) at every RK4 step from 1 to 1/16 ms and 2.1-18
     # (errors 13-18 %) for implicitfast/implicit to 1/8 ms; the ensemble rule fails at every
-    # one of them too (docs/convergence.md, "Chapter 5: where the step enters")
+    # one of them too (docs/convergence.md, "Chapter 5: where the step enters"). The second
+    # rule (32 starts spread over one encoder count) fails at all six declared settings,
+    # implicitfast 1 ms to RK4 0.25 ms: 35 failing (run, metric) pairs at the default, 12 at
+    # RK4 0.5 ms, where the step's measured shifts are ≤ 2 % and the rest is θ̂ drift and the
+    # θ̂ high-frequency shares, which 32 members do not resolve to ±10 % ("Chapter 5 under the
+    # second rule")
     pytest.param("xy-exp-rigid-diagonal", "kelly", {}, id="5", marks=pytest.mark.xfail(
         strict=True, reason=NOT_CONVERGED + ": implicitfast 1 ms (θ̂ drift 76 %); the "
-        "ensemble rule fails at every setting tried (RK4 to 1/16 ms, implicit(fast) to 1/8 ms)")),
+        "1-nm ensemble rule fails at every setting tried (RK4 to 1/16 ms, implicit(fast) to "
+        "1/8 ms), the one-count ensemble rule at every declared one (to RK4 0.25 ms)")),
     # Tar's SVD laws at the chapter's RK4 1 ms, q̈ read at the sample (measured: 1e-9 on
     # halving; with the one-step-old q̈ it took RK4 at 1/16 ms for 0.58 %)
     pytest.param("rt-equivalent", "slotine_li_svd", {"theta0_fraction": 0.5}, id="tar"),
