@@ -278,3 +278,24 @@ def test_count_ensemble_runs_every_headline_run_at_both_steps_paired() -> None:
                                                                   "kelly", {}))
     assert [e["converged"] for e in res] == [True, False, True, False]
     assert res[1]["ensemble"]["rms_error"]["rel"] == pytest.approx(0.05 / 1.05, rel=0.05)
+
+
+def test_the_chapter5_study_reports_both_ensemble_rules() -> None:
+    """with_sensitivity on chapter 5: the 1-nm rule's verdict as before, and the second rule's
+    (every headline run's K_COUNT members over one count at the default, Δt and Δt/2)."""
+    from bench.studies import sensitivity as S
+
+    n_jobs = []
+
+    def runner(jobs):
+        n_jobs.append(len(jobs))
+        return [_row(run_id=j.run_id, rms_error=[1e-3]) for j in jobs]
+
+    res = S.with_sensitivity("5", runner, {"default": {}, "table": ""})
+    assert res["default"]["converged_with_ensembles"]
+    assert res["default"]["converged_with_count_ensembles"]
+    assert [e["run"] for e in res["count_ensemble"]] == [e["run"] for e in res["sensitivity"]]
+    assert n_jobs[-1] == 4 * 2 * S.K_COUNT and "over one count" in res["table"]
+    # chapters without the rule do not get it
+    res4 = S.with_sensitivity("4", runner, {"default": {}, "table": ""})
+    assert "count_ensemble" not in res4 and "converged_with_count_ensembles" not in res4["default"]
