@@ -87,7 +87,7 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
           robots: list[str] | None = None, conditions: list[str] | None = None,
           overrides: dict[str, Any] | None = None, n_resamples: int = 2000,
           progress: bool = False, tune_trials: int | None = None,
-          runner: Any = None) -> dict[str, Any]:
+          runner: Any = None, gather: bool = True) -> dict[str, Any]:
     """Run (or resume) the leaderboard into ``out``; returns ``leaderboard.json``'s content.
 
     Args:
@@ -105,12 +105,17 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
             None: the default policy only).
         runner: the tuning trials' :class:`~bench.studies.registry.Runner` into ``out``
             (needed with ``tune_trials``; the CLI passes ``bench.pipeline.pool.job_runner``).
+        gather: every cell's studies in one map over the workers
+            (:func:`bench.leaderboard.gather.run_plans`); False: one study after the other
+            (:func:`bench.mc.study.run_study`). The tables do not depend on it.
 
     Raises:
         ConfigError: a bad size, law list, robot, condition, key or budget.
     """
+    from bench.leaderboard.gather import run_plans
+    from bench.leaderboard.tuned import cell_overrides
     from bench.mc.schedulers import get_scheduler
-    from bench.mc.study import run_study
+    from bench.mc.study import plan_study, run_study
     from bench.results.key import versions
     from benchcore.jsonio import write_json
 
@@ -140,28 +145,40 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
     t_tune = time.perf_counter() - t0
     sched = get_scheduler(None, jobs)
     try:
+        limited = [c for c in todo if c.torque_fraction is not None]  # in parallel
+        peaks = {limited[i].name: p for i, p in sched.map_unordered(peak_torque, limited)}
+        t_peak = time.perf_counter() - t0 - t_tune
+        studies = []  # (cell, policy, laws, folder, overrides) in the tables' order
         for cell in todo:
             ov = dict(cell.overrides)
             if cell.torque_fraction is not None:
-                peak = peak_torque(cell)
-                ov["torque_limits"] = [round(cell.torque_fraction * p, 6) for p in peak]
-            d = folder / "cells" / cell.name
-            run_study(cell.scenario, laws, n, seed, cell.perturb, d, jobs, sched,
-                      overrides=ov, n_resamples=200, progress=progress)
-            rows += _episode_rows(d, cell)
+                ov["torque_limits"] = [round(cell.torque_fraction * p, 6)
+                                       for p in peaks[cell.name]]
+            studies.append((cell, "default", laws, folder / "cells" / cell.name, ov))
+            scaled = {}
             for law in laws if tuning else ():
-                rec = tuning[(cell.robot, law)]
-                dt = folder / "cells-tuned" / cell.name / law
-                run_study(cell.scenario, [law], n, seed, cell.perturb, dt, jobs, sched,
-                          overrides={**ov, **rec["overrides"]}, n_resamples=200,
-                          progress=progress)
-                rows += _episode_rows(dt, cell, "tuned")
+                tov, sc = cell_overrides(tuning[(cell.robot, law)], cell.scenario, ov)
+                scaled.update({law: sc} if sc else {})
+                studies.append((cell, "tuned", [law], folder / "cells-tuned" / cell.name / law,
+                                {**ov, **tov}))
             cell_info.append({"cell": cell.name, "robot": cell.robot,
                               "condition": cell.condition, "scenario": cell.scenario,
                               "overrides": ov, "perturb": list(cell.perturb),
-                              "summary": f"cells/{cell.name}/summary.json"})
+                              "summary": f"cells/{cell.name}/summary.json",
+                              **({"scaled": scaled} if scaled else {})})
+        if gather:
+            run_plans([plan_study(c.scenario, ls, n, seed, c.perturb, d, overrides=ov)
+                       for c, _, ls, d, ov in studies], sched, jobs, n_resamples=200,
+                      progress=progress)
+        else:  # each study its own map (the same rows and tables, slower)
+            for c, _, ls, d, ov in studies:
+                run_study(c.scenario, ls, n, seed, c.perturb, d, jobs, sched, overrides=ov,
+                          n_resamples=200, progress=progress)
     finally:
         sched.close()
+    for cell, pol, _, d, _ in studies:
+        rows += _episode_rows(d, cell, pol)
+    t_cells = time.perf_counter() - t0 - t_tune - t_peak
     built = [p for p in POLICIES if p == "default" or tuning]
     table, ranked = [], []
     for pol in built:
@@ -177,6 +194,7 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
            "external": list(extra), "cells": cell_info,
            "skipped": [{"robot": r, "condition": c, "reason": why} for r, c, why in skipped],
            "scores": ranked, "table": table, "wall_time_s": time.perf_counter() - t0,
+           "phases_s": {"tuning": t_tune, "peak_torque": t_peak, "cells": t_cells},
            "tuning": None if not tuning else {
                "trials": tune_trials, "episodes_per_trial": EPISODES_PER_TRIAL,
                "metric": TUNING_METRIC, "seed": tuning_seed(seed), "wall_time_s": t_tune,

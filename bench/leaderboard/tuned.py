@@ -13,8 +13,12 @@ whose root-sum-square over the axes is :math:`\\sqrt n` times the cell metric
   (``SeedSequence([seed, i])``, i < N): the laws are not tuned on the episodes that rank them.
 
 The best trial's gains (never worse than the defaults on the tuning episode, trial 0 being
-the defaults) are then fixed in every cell of that robot (:func:`tuned_overrides`). A law that
-declares no tunable gain keeps its defaults (``tuned: false`` in the record).
+the defaults) are then fixed in every cell of that robot (:func:`cell_overrides`), but for a
+gain given per model parameter (an adaptation gain ``gamma_inv``) in a cell whose model has
+another parameter count (friction or motor parameters added or removed): there the tuned
+factor scales the cell's own default (the one thing the tuning episode says about a vector it
+never ran), and the cell lists the gain under ``scaled``. A law that declares no tunable gain
+keeps its defaults (``tuned: false`` in the record).
 """
 
 from __future__ import annotations
@@ -94,6 +98,29 @@ def record(law: str, prob: Any, res: dict[str, Any] | None) -> dict[str, Any]:
     shared = {k: v for k, v in fixed.items() if k not in prob.extra}  # not the draw's keys
     gains = {f"{law}.{k}": v for k, v in res["best"]["gains"].items()}
     return {"law": law, "tuned": True, "overrides": {**shared, **gains},
+            "factors": {f"{law}.{k}": v for k, v in res["best"]["factors"].items()},
             "trials": prob.n_trials, "sampler_seed": prob.seed, "scenario": prob.scenario,
             "default_value": res["printed"]["value"], "best_value": res["best"]["value"],
             "best_trial": res["best"]["number"], "counts": res["counts"]}
+
+
+def cell_overrides(rec: dict[str, Any], scenario: str,
+                   overrides: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """The tuned policy's keys of a cell (scenario ``scenario`` with the cell's
+    ``overrides``) from a :func:`record`, and the gains scaled rather than copied: a
+    per-parameter gain whose tuned list does not fit the cell's parameter count is the tuned
+    factor times the cell's own default (the product :class:`~bench.studies.optimize_space.Gain`
+    takes), every other gain the tuned value itself."""
+    from bench.experiments.scenarios import get_scenario
+
+    out = dict(rec["overrides"])
+    if not rec["tuned"]:
+        return out, []
+    cfg = get_scenario(scenario).effective(overrides, rec["law"])
+    scaled = []
+    for k, f in rec["factors"].items():
+        v, d = out[k], cfg[k]
+        if isinstance(v, list) and not (isinstance(d, list) and len(d) == len(v)):
+            out[k] = [x * f for x in d] if isinstance(d, list) else d * f
+            scaled.append(k)
+    return out, scaled

@@ -1,0 +1,133 @@
+"""Every study of a leaderboard in one map: the same stores and tables as one study after the
+other, a partly finished leaderboard resumed, an interrupt leaving every store valid."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+import pytest
+
+from bench.leaderboard.build import build
+from bench.leaderboard.gather import run_plans
+from bench.mc.schedulers import Serial
+from bench.mc.store import read_rows
+from bench.mc.study import KEYS, plan_study
+
+KW = {"n": 2, "seed": 3, "controllers": ["pd", "slotine_li"], "robots": ["rt"],
+      "conditions": ["nominal", "delay"], "overrides": {"duration": 1.5}, "n_resamples": 50}
+STUDIES = ("cells/rt__nominal", "cells/rt__delay")
+
+
+def _tables(folder: Path) -> tuple[str, str]:
+    return (folder / "leaderboard.csv").read_text(), (folder / "scores.csv").read_text()
+
+
+def _store(folder: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """A study's rows and its summary but for the wall time."""
+    summary = json.loads((folder / "summary.json").read_text())
+    summary.pop("wall_time_s")
+    return pq.read_table(folder / "episodes.parquet").to_pylist(), summary
+
+
+def test_one_map_gives_the_per_study_stores_and_tables(tmp_path: Path) -> None:
+    build(tmp_path / "per", jobs=1, gather=False, **KW)
+    res = build(tmp_path / "one", jobs=2, **KW)
+    assert _tables(tmp_path / "per") == _tables(tmp_path / "one")
+    for s in STUDIES:
+        assert _store(tmp_path / "per" / s) == _store(tmp_path / "one" / s)
+    assert set(res["phases_s"]) == {"tuning", "peak_torque", "cells"}
+
+
+def test_a_partly_finished_leaderboard_resumes_what_is_missing(tmp_path: Path) -> None:
+    build(tmp_path, jobs=1, **KW)
+    full = _tables(tmp_path)
+    nominal, delay = (tmp_path / s for s in STUDIES)
+    # the delay cell lost its store, the nominal one its episode 1 (as a killed run leaves it)
+    (delay / "episodes.parquet").unlink()
+    t = pq.read_table(nominal / "episodes.parquet")
+    pq.write_table(t.filter(pc.equal(t["episode"], 0)), nominal / "episodes.parquet")
+    build(tmp_path, jobs=2, **KW)
+    assert _tables(tmp_path) == full
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (nominal, delay))
+    assert (a["computed"], a["reused"]) == (3, 3)  # episode 1 of 3 laws
+    assert (b["computed"], b["reused"]) == (6, 0)
+    build(tmp_path, jobs=1, **KW)  # nothing left: every row verified and reused
+    assert json.loads((nominal / "summary.json").read_text())["computed"] == 0
+
+
+class _Interrupted(Serial):
+    """A serial scheduler interrupted (Ctrl-C) after ``after`` tasks."""
+
+    def __init__(self, after: int) -> None:
+        self.after = after
+
+    def map_unordered(self, fn, tasks):
+        for i, r in super().map_unordered(fn, tasks):
+            if i == self.after:
+                raise KeyboardInterrupt
+            yield i, r
+
+
+def _plans(folder: Path) -> list[Any]:
+    from bench.leaderboard.conditions import cells
+
+    todo, _ = cells(["rt"], ["nominal", "delay"], KW["overrides"])
+    return [plan_study(c.scenario, ["computed_torque", "pd"], 2, KW["seed"], c.perturb,
+                       folder / c.name, overrides=c.overrides) for c in todo]
+
+
+def test_an_interrupt_leaves_every_store_valid_and_a_rerun_completes_it(tmp_path: Path) -> None:
+    plans = _plans(tmp_path / "cut")
+    assert [len(p.tasks(1)) for p in plans] == [2, 2]  # one task per law and cell
+    with pytest.raises(KeyboardInterrupt):
+        run_plans(plans, _Interrupted(after=3), 1, n_resamples=50, checkpoint_s=1e9)
+    # the three tasks that finished are stored, verified (no damaged row), nothing else
+    got = [read_rows(p.path, p.key, KEYS) for p in plans]
+    assert [g.damaged for g in got] == [0, 0] and [len(g.rows) for g in got] == [4, 2]
+    assert not any((p.out / "summary.json").exists() for p in plans)
+    again = _plans(tmp_path / "cut")
+    assert [len(p.specs) for p in again] == [0, 2]  # only the missing law's episodes
+    run_plans(again, Serial(), 1, n_resamples=50)
+    whole = _plans(tmp_path / "whole")
+    run_plans(whole, Serial(), 1, n_resamples=50)
+    for p, q in zip(again, whole, strict=True):
+        a, b = _store(p.out), _store(q.out)
+        assert a[0] == b[0]  # the same rows, digests included
+        assert a[1]["stats"] == b[1]["stats"] and a[1]["computed"] + a[1]["reused"] == 4
+
+
+def test_two_plans_into_one_folder_are_refused(tmp_path: Path) -> None:
+    from bench.errors import ConfigError
+
+    p = _plans(tmp_path)[0]
+    with pytest.raises(ConfigError, match="one folder"):
+        run_plans([p, p], Serial(), 1)
+
+
+def test_a_per_parameter_gain_is_scaled_where_the_parameter_count_differs() -> None:
+    """The RT robot's nominal model has 3 parameters, its friction cell's 5: a tuned gamma_inv
+    of 3 values becomes the tuned factor times the cell's own 5 values; a scalar gain and a
+    list that fits are the tuned values themselves."""
+    from bench.experiments.scenarios import get_scenario
+    from bench.leaderboard.tuned import cell_overrides
+
+    rec = {"law": "slotine_li", "tuned": True,
+           "overrides": {"slotine_li.gamma_inv": [50.0, 50.0, 50.0],
+                         "slotine_li.kd": [195.0, 86.6], "slotine_li.Lambda": 13.0},
+           "factors": {"slotine_li.gamma_inv": 0.5, "slotine_li.kd": 1.3,
+                       "slotine_li.Lambda": 1.3}}
+    ov = {"duration": 1.5}
+    same, scaled = cell_overrides(rec, "rt-equivalent", ov)
+    assert same == rec["overrides"] and scaled == []
+    fr, scaled = cell_overrides(rec, "rt-motor-friction", ov)
+    d = get_scenario("rt-motor-friction").effective(ov, "slotine_li")["slotine_li.gamma_inv"]
+    assert len(d) == 5 and fr["slotine_li.gamma_inv"] == [0.5 * x for x in d]
+    assert fr["slotine_li.kd"] == [195.0, 86.6] and fr["slotine_li.Lambda"] == 13.0
+    assert scaled == ["slotine_li.gamma_inv"]
+    get_scenario("rt-motor-friction").effective({**ov, **fr}, "slotine_li")  # accepted
+    off = {"law": "pd", "tuned": False, "overrides": {}}
+    assert cell_overrides(off, "rt-motor-friction", ov) == ({}, [])
