@@ -82,15 +82,15 @@ def _plans(folder: Path) -> list[Any]:
 
 def test_an_interrupt_leaves_every_store_valid_and_a_rerun_completes_it(tmp_path: Path) -> None:
     plans = _plans(tmp_path / "cut")
-    assert [len(p.tasks(1)) for p in plans] == [2, 2]  # one task per law and cell
+    assert [len(p.tasks(1)) for p in plans] == [4, 4]  # one episode of one law a task
     with pytest.raises(KeyboardInterrupt):
-        run_plans(plans, _Interrupted(after=3), 1, n_resamples=50, checkpoint_s=1e9)
-    # the three tasks that finished are stored, verified (no damaged row), nothing else
+        run_plans(plans, _Interrupted(after=5), 1, n_resamples=50, checkpoint_s=1e9)
+    # the five tasks that finished are stored, verified (no damaged row), nothing else
     got = [read_rows(p.path, p.key, KEYS) for p in plans]
-    assert [g.damaged for g in got] == [0, 0] and [len(g.rows) for g in got] == [4, 2]
+    assert [g.damaged for g in got] == [0, 0] and [len(g.rows) for g in got] == [4, 1]
     assert not any((p.out / "summary.json").exists() for p in plans)
     again = _plans(tmp_path / "cut")
-    assert [len(p.specs) for p in again] == [0, 2]  # only the missing law's episodes
+    assert [len(p.specs) for p in again] == [0, 3]  # only the missing episodes
     run_plans(again, Serial(), 1, n_resamples=50)
     whole = _plans(tmp_path / "whole")
     run_plans(whole, Serial(), 1, n_resamples=50)
