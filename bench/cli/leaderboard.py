@@ -14,6 +14,24 @@ import argparse
 from typing import Any
 
 
+class HeldRunner:
+    """A :class:`~bench.studies.registry.Runner` of the tuning trials: the jobs run in the
+    calling process (``bench.pipeline.pool.run_jobs`` with one job) into ``out``, whose lock
+    ``lock`` this command holds. Picklable, so that the leaderboard runs each tuning study
+    whole in a worker of its scheduler (:func:`bench.leaderboard.tuned.tune`)."""
+
+    #: the jobs run where it is called (what :func:`bench.leaderboard.tuned.tune` asks)
+    in_process = True
+
+    def __init__(self, out: Any, lock: Any) -> None:
+        self.out, self.lock = out, lock
+
+    def __call__(self, jobs: Any, /) -> list[dict[str, Any]]:
+        from bench.pipeline.pool import run_jobs
+
+        return run_jobs(jobs, self.out, 1, True, lock=self.lock)
+
+
 def add_parser(sub: Any, positive_int: Any) -> None:
     """The ``leaderboard`` subcommand."""
     lb = sub.add_parser("leaderboard", help="every law on every robot and standard condition, "
@@ -85,12 +103,11 @@ def leaderboard_command(args: argparse.Namespace) -> int:
         from pathlib import Path
 
         from bench.pipeline.lock import FolderLock
-        from bench.pipeline.pool import job_runner
 
         Path(args.out).mkdir(parents=True, exist_ok=True)
         with FolderLock(Path(args.out)) as lock:
-            res = build(args.out, tune_trials=args.tune_trials, runner=job_runner(
-                Path(args.out), args.jobs, True, lock=lock), **kw)
+            res = build(args.out, tune_trials=args.tune_trials,
+                        runner=HeldRunner(Path(args.out), lock), **kw)
     if args.report is not None:
         from bench.leaderboard.attach import attach
 

@@ -82,6 +82,39 @@ def _episode_rows(folder: Path, cell: Cell, policy: str = "default") -> list[dic
     return out
 
 
+def _studies(todo: list[Cell], laws: list[str], folder: Path, peaks: dict[str, list[float]],
+             tuning: dict[tuple[str, str], Any]) -> tuple[list[tuple[Any, ...]],
+                                                         list[dict[str, Any]]]:
+    """The studies of the cells in the tables' order (cell by cell; the default policy's,
+    then one per law of the tuned policy) as ``(cell, policy, laws, folder, overrides,
+    perturbations)``, and the cells' records of ``leaderboard.json`` (with the tuned gains
+    ``scaled`` to the cell's parameter count, and the laws ``undrawn``: reading none of the
+    cell's draws, :func:`bench.leaderboard.tuned.drawn`)."""
+    from bench.leaderboard.tuned import cell_overrides, drawn
+
+    studies: list[tuple[Any, ...]] = []
+    info = []
+    for cell in todo:
+        ov = dict(cell.overrides)
+        if cell.torque_fraction is not None:
+            ov["torque_limits"] = [round(cell.torque_fraction * p, 6) for p in peaks[cell.name]]
+        studies.append((cell, "default", laws, folder / "cells" / cell.name, ov,
+                        list(cell.perturb)))
+        scaled, draws = {}, drawn(cell.scenario, cell.perturb, laws, ov) if tuning else {}
+        for law in laws if tuning else ():
+            tov, sc = cell_overrides(tuning[(cell.robot, law)], cell.scenario, ov)
+            scaled.update({law: sc} if sc else {})
+            studies.append((cell, "tuned", [law], folder / "cells-tuned" / cell.name / law,
+                            {**ov, **tov}, draws[law]))
+        undrawn = [law for law, d in draws.items() if len(d) < len(cell.perturb)]
+        info.append({"cell": cell.name, "robot": cell.robot, "condition": cell.condition,
+                     "scenario": cell.scenario, "overrides": ov, "perturb": list(cell.perturb),
+                     "summary": f"cells/{cell.name}/summary.json",
+                     **({"scaled": scaled} if scaled else {}),
+                     **({"undrawn": undrawn} if undrawn else {})})
+    return studies, info
+
+
 def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
           controllers: Sequence[str] | None = None, extra: Sequence[str] = (),
           robots: list[str] | None = None, conditions: list[str] | None = None,
@@ -113,7 +146,6 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
         ConfigError: a bad size, law list, robot, condition, key or budget.
     """
     from bench.leaderboard.gather import run_plans
-    from bench.leaderboard.tuned import cell_overrides
     from bench.mc.schedulers import get_scheduler
     from bench.mc.study import plan_study, run_study
     from bench.results.key import versions
@@ -128,55 +160,37 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
     todo, skipped = cells(robots, conditions, overrides)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    rows: list[dict[str, Any]] = []
-    cell_info = []
     t0 = time.perf_counter()
     tuning: dict[tuple[str, str], Any] = {}
-    if tune_trials is not None:
-        if runner is None:
-            raise ConfigError("leaderboard: the tuned policy needs a runner of the tuning "
-                              "trials (python -m bench leaderboard --tune-trials passes one)")
-        from bench.leaderboard.conditions import ROBOTS
-        from bench.leaderboard.tuned import tune
-
-        used = {c.robot for c in todo}
-        tuning = tune(folder, [r for r in ROBOTS if r.name in used], laws, seed, tune_trials,
-                      runner, overrides)
-    t_tune = time.perf_counter() - t0
-    sched = get_scheduler(None, jobs)
+    if tune_trials is not None and runner is None:
+        raise ConfigError("leaderboard: the tuned policy needs a runner of the tuning "
+                          "trials (python -m bench leaderboard --tune-trials passes one)")
+    sched = get_scheduler(None, jobs)  # one pool for the tuning, the peaks and the cells
     try:
+        if tune_trials is not None:
+            from bench.leaderboard.conditions import ROBOTS
+            from bench.leaderboard.tuned import tune
+
+            used = {c.robot for c in todo}
+            tuning = tune(folder, [r for r in ROBOTS if r.name in used], laws, seed,
+                          tune_trials, runner, overrides, sched if gather else None)
+        t_tune = time.perf_counter() - t0
         limited = [c for c in todo if c.torque_fraction is not None]  # in parallel
         peaks = {limited[i].name: p for i, p in sched.map_unordered(peak_torque, limited)}
         t_peak = time.perf_counter() - t0 - t_tune
-        studies = []  # (cell, policy, laws, folder, overrides) in the tables' order
-        for cell in todo:
-            ov = dict(cell.overrides)
-            if cell.torque_fraction is not None:
-                ov["torque_limits"] = [round(cell.torque_fraction * p, 6)
-                                       for p in peaks[cell.name]]
-            studies.append((cell, "default", laws, folder / "cells" / cell.name, ov))
-            scaled = {}
-            for law in laws if tuning else ():
-                tov, sc = cell_overrides(tuning[(cell.robot, law)], cell.scenario, ov)
-                scaled.update({law: sc} if sc else {})
-                studies.append((cell, "tuned", [law], folder / "cells-tuned" / cell.name / law,
-                                {**ov, **tov}))
-            cell_info.append({"cell": cell.name, "robot": cell.robot,
-                              "condition": cell.condition, "scenario": cell.scenario,
-                              "overrides": ov, "perturb": list(cell.perturb),
-                              "summary": f"cells/{cell.name}/summary.json",
-                              **({"scaled": scaled} if scaled else {})})
+        studies, cell_info = _studies(todo, laws, folder, peaks, tuning)
         if gather:
-            run_plans([plan_study(c.scenario, ls, n, seed, c.perturb, d, overrides=ov)
-                       for c, _, ls, d, ov in studies], sched, jobs, n_resamples=200,
+            run_plans([plan_study(c.scenario, ls, n, seed, pt, d, overrides=ov)
+                       for c, _, ls, d, ov, pt in studies], sched, jobs, n_resamples=200,
                       progress=progress)
         else:  # each study its own map (the same rows and tables, slower)
-            for c, _, ls, d, ov in studies:
-                run_study(c.scenario, ls, n, seed, c.perturb, d, jobs, sched, overrides=ov,
+            for c, _, ls, d, ov, pt in studies:
+                run_study(c.scenario, ls, n, seed, pt, d, jobs, sched, overrides=ov,
                           n_resamples=200, progress=progress)
     finally:
         sched.close()
-    for cell, pol, _, d, _ in studies:
+    rows: list[dict[str, Any]] = []
+    for cell, pol, _, d, _, _ in studies:
         rows += _episode_rows(d, cell, pol)
     t_cells = time.perf_counter() - t0 - t_tune - t_peak
     built = [p for p in POLICIES if p == "default" or tuning]

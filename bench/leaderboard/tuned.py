@@ -23,6 +23,7 @@ keeps its defaults (``tuned: false`` in the record).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -71,19 +72,67 @@ def problem(robot: Any, law: str, seed: int, trials: int,
 
 
 def tune(folder: Path, robots: list[Any], laws: list[str], seed: int, trials: int,
-         runner: Any, overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
+         runner: Any, overrides: dict[str, Any] | None = None,
+         sched: Any = None) -> dict[tuple[str, str], Any]:
     """Run (or resume) every study into ``folder`` (``tuning/``, ``runs/``) through ``runner``
     (a :class:`~bench.studies.registry.Runner` running into ``folder``, holding its lock: the
     caller's, e.g. ``bench.pipeline.pool.job_runner``); returns per (robot, law) the record
-    :func:`record` makes."""
+    :func:`record` makes.
+
+    With a scheduler ``sched`` (:mod:`bench.mc.schedulers`) and a runner that is picklable and
+    runs its jobs in the calling process (``runner.in_process``), each study runs whole as one
+    task of ``sched`` (its trials in sequence, the studies side by side: Optuna's bookkeeping,
+    most of a one-episode trial's cost, runs in the workers too); else the studies advance one
+    trial per round through ``runner`` (:func:`~bench.studies.optimize.optimize_many`). A
+    study's trials depend on its seed and its own earlier values only, so the records are the
+    same either way."""
     from bench.studies.optimize import optimize_many
 
     probs = {(r.name, law): problem(r, law, seed, trials, overrides)
              for r in robots for law in laws}
     todo = [(k, p) for k, p in probs.items() if p is not None]
-    res = optimize_many([p for _, p in todo], folder, runner)
+    if sched is not None and getattr(runner, "in_process", False):
+        res: list[Any] = [None] * len(todo)
+        for i, r in sched.map_unordered(study_task, [(p, folder, runner) for _, p in todo]):
+            res[i] = r
+    else:
+        res = optimize_many([p for _, p in todo], folder, runner)
     done = dict(zip([k for k, _ in todo], res, strict=True))
     return {k: record(k[1], p, done.get(k)) for k, p in probs.items()}
+
+
+def study_task(task: tuple[Any, Path, Any]) -> dict[str, Any]:
+    """One study run whole (``(problem, folder, runner)``; picklable: a scheduler's task)."""
+    from bench.studies.optimize import optimize
+
+    prob, folder, runner = task
+    return optimize(prob, folder, runner)
+
+
+def drawn(scenario: str, perturb: Sequence[str], laws: Sequence[str],
+          overrides: dict[str, Any]) -> dict[str, list[str]]:
+    """Per law, the cell's draws it reads (a tuned study runs one law, and a draw no law of a
+    study reads is refused, :func:`bench.mc.perturb.check`): the panda_real cell draws θ̂(0),
+    which a law without estimates never reads; its episodes are one plant, drawn or not.
+
+    Raises:
+        ConfigError: a law that reads none of the draws in a cell where the run-level seed
+            acts (its encoder noise would not be the default cell's).
+    """
+    from bench.experiments.applies import seed_acts
+    from bench.experiments.scenarios import get_scenario
+    from bench.mc import perturb as pert
+
+    sc = get_scenario(scenario)
+    specs = [pert.parse(p) for p in perturb]
+    readers = pert.check(specs, sc, list(laws), dict(overrides))
+    out = {}
+    for law in laws:
+        out[law] = [t for t, p in zip(perturb, specs, strict=True) if law in readers[p.key]]
+        if len(out[law]) < len(specs) and seed_acts(sc.effective(overrides, law)):
+            raise ConfigError(f"leaderboard: {law} reads no draw of {list(perturb)} on "
+                              f"{scenario}, whose encoder noise the episode seed sets")
+    return out
 
 
 def record(law: str, prob: Any, res: dict[str, Any] | None) -> dict[str, Any]:
