@@ -42,6 +42,29 @@ def test_one_map_gives_the_per_study_stores_and_tables(tmp_path: Path) -> None:
     assert set(res["phases_s"]) == {"tuning", "peak_torque", "cells"}
 
 
+def test_tuning_studies_run_whole_in_the_workers_with_the_same_records(tmp_path: Path) -> None:
+    """The tuned policy: rounds of one trial per study through a pool runner, one study after
+    the other (per-study path) against each study whole in a worker (HeldRunner), on a robot
+    whose friction cell has two more model parameters (its gamma_inv scaled)."""
+    from bench.cli.leaderboard import HeldRunner
+    from bench.pipeline.lock import FolderLock
+    from bench.pipeline.pool import job_runner
+
+    kw = {**KW, "controllers": ["pd", "slotine_li"], "conditions": ["nominal", "friction"],
+          "tune_trials": 2}
+    res = {}
+    for name, gather in (("per", False), ("one", True)):
+        d = tmp_path / name
+        with FolderLock(d) as lock:
+            runner = HeldRunner(d, lock) if gather else job_runner(d, 2, True, lock=lock)
+            res[name] = build(d, jobs=2, runner=runner, gather=gather, **kw)
+    assert _tables(tmp_path / "per") == _tables(tmp_path / "one")
+    a, b = (r["tuning"]["studies"] for r in (res["per"], res["one"]))
+    assert a == b and {s["law"] for s in a if s["tuned"]} >= {"pd", "slotine_li"}
+    fr = next(c for c in res["one"]["cells"] if c["cell"] == "rt__friction")
+    assert "slotine_li.gamma_inv" in fr["scaled"]["slotine_li"]
+
+
 def test_a_partly_finished_leaderboard_resumes_what_is_missing(tmp_path: Path) -> None:
     build(tmp_path, jobs=1, **KW)
     full = _tables(tmp_path)
