@@ -82,16 +82,11 @@ def _episode_rows(folder: Path, cell: Cell, policy: str = "default") -> list[dic
     return out
 
 
-def _studies(todo: list[Cell], laws: list[str], folder: Path, peaks: dict[str, list[float]],
-             tuning: dict[tuple[str, str], Any]) -> tuple[list[tuple[Any, ...]],
-                                                         list[dict[str, Any]]]:
-    """The studies of the cells in the tables' order (cell by cell; the default policy's,
-    then one per law of the tuned policy) as ``(cell, policy, laws, folder, overrides,
-    perturbations)``, and the cells' records of ``leaderboard.json`` (with the tuned gains
-    ``scaled`` to the cell's parameter count, and the laws ``undrawn``: reading none of the
-    cell's draws, :func:`bench.leaderboard.tuned.drawn`)."""
-    from bench.leaderboard.tuned import cell_overrides, drawn
-
+def _default_studies(todo: list[Cell], laws: list[str], folder: Path,
+                     peaks: dict[str, list[float]]) -> tuple[list[tuple[Any, ...]],
+                                                             list[dict[str, Any]]]:
+    """The default policy's studies, one per cell, as ``(cell, policy, laws, folder,
+    overrides, perturbations)``, and the cells' records of ``leaderboard.json``."""
     studies: list[tuple[Any, ...]] = []
     info = []
     for cell in todo:
@@ -100,19 +95,31 @@ def _studies(todo: list[Cell], laws: list[str], folder: Path, peaks: dict[str, l
             ov["torque_limits"] = [round(cell.torque_fraction * p, 6) for p in peaks[cell.name]]
         studies.append((cell, "default", laws, folder / "cells" / cell.name, ov,
                         list(cell.perturb)))
-        scaled, draws = {}, drawn(cell.scenario, cell.perturb, laws, ov) if tuning else {}
-        for law in laws if tuning else ():
+        info.append({"cell": cell.name, "robot": cell.robot, "condition": cell.condition,
+                     "scenario": cell.scenario, "overrides": ov, "perturb": list(cell.perturb),
+                     "summary": f"cells/{cell.name}/summary.json"})
+    return studies, info
+
+
+def _tuned_studies(default: list[tuple[Any, ...]], info: list[dict[str, Any]],
+                   folder: Path, tuning: dict[tuple[str, str], Any]) -> list[tuple[Any, ...]]:
+    """The tuned policy's studies, one per cell and law, the cell's keys and the law's tuned
+    gains; each cell's record gets the gains ``scaled`` to its parameter count and the laws
+    ``undrawn`` (reading none of its draws, :func:`bench.leaderboard.tuned.drawn`)."""
+    from bench.leaderboard.tuned import cell_overrides, drawn
+
+    studies: list[tuple[Any, ...]] = []
+    for (cell, _, laws, _, ov, _), rec in zip(default, info, strict=True):
+        scaled, draws = {}, drawn(cell.scenario, cell.perturb, laws, ov)
+        for law in laws:
             tov, sc = cell_overrides(tuning[(cell.robot, law)], cell.scenario, ov)
             scaled.update({law: sc} if sc else {})
             studies.append((cell, "tuned", [law], folder / "cells-tuned" / cell.name / law,
                             {**ov, **tov}, draws[law]))
         undrawn = [law for law, d in draws.items() if len(d) < len(cell.perturb)]
-        info.append({"cell": cell.name, "robot": cell.robot, "condition": cell.condition,
-                     "scenario": cell.scenario, "overrides": ov, "perturb": list(cell.perturb),
-                     "summary": f"cells/{cell.name}/summary.json",
-                     **({"scaled": scaled} if scaled else {}),
-                     **({"undrawn": undrawn} if undrawn else {})})
-    return studies, info
+        rec.update({**({"scaled": scaled} if scaled else {}),
+                    **({"undrawn": undrawn} if undrawn else {})})
+    return studies
 
 
 def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
@@ -145,9 +152,9 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
     Raises:
         ConfigError: a bad size, law list, robot, condition, key or budget.
     """
-    from bench.leaderboard.gather import run_plans
+    from bench.leaderboard.gather import run_all, study_args, study_task
     from bench.mc.schedulers import get_scheduler
-    from bench.mc.study import plan_study, run_study
+    from bench.mc.study import run_study
     from bench.results.key import versions
     from benchcore.jsonio import write_json
 
@@ -165,34 +172,56 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
     if tune_trials is not None and runner is None:
         raise ConfigError("leaderboard: the tuned policy needs a runner of the tuning "
                           "trials (python -m bench leaderboard --tune-trials passes one)")
-    sched = get_scheduler(None, jobs)  # one pool for the tuning, the peaks and the cells
+    t_tune = None  # the tuning's own wall time, when it runs apart from the cells
+    sched = get_scheduler(None, jobs)  # one pool for the peaks, the tuning and the cells
     try:
-        if tune_trials is not None:
-            from bench.leaderboard.conditions import ROBOTS
-            from bench.leaderboard.tuned import tune
-
-            used = {c.robot for c in todo}
-            tuning = tune(folder, [r for r in ROBOTS if r.name in used], laws, seed,
-                          tune_trials, runner, overrides, sched if gather else None)
-        t_tune = time.perf_counter() - t0
         limited = [c for c in todo if c.torque_fraction is not None]  # in parallel
         peaks = {limited[i].name: p for i, p in sched.map_unordered(peak_torque, limited)}
-        t_peak = time.perf_counter() - t0 - t_tune
-        studies, cell_info = _studies(todo, laws, folder, peaks, tuning)
+        default, cell_info = _default_studies(todo, laws, folder, peaks)
+        t_peak = time.perf_counter() - t0
+        # the tuning studies and the default cells in one map (neither needs the other),
+        # then the tuned cells in a second; each study a task (:mod:`bench.leaderboard.gather`)
+        tasks: list[tuple[Any, Any]] = [(study_task, study_args(
+            c.scenario, ls, n, seed, pt, d, ov, jobs)) for c, _, ls, d, ov, pt in default]
+        if tune_trials is not None:
+            from bench.leaderboard import tuned as tu
+            from bench.leaderboard.conditions import ROBOTS
+
+            used = [r for r in ROBOTS if r.name in {c.robot for c in todo}]
+            if gather and getattr(runner, "in_process", False):
+                probs = tu.problems(used, laws, seed, tune_trials, overrides)
+                keys = [k for k, p in probs.items() if p is not None]
+                tasks += [(tu.study_task, (probs[k], folder, runner)) for k in keys]
+            else:  # rounds of one trial per study through the runner
+                t_tune = time.perf_counter()
+                tuning = tu.tune(folder, used, laws, seed, tune_trials, runner, overrides)
+                t_tune = time.perf_counter() - t_tune
+        studies = list(default)
         if gather:
-            run_plans([plan_study(c.scenario, ls, n, seed, pt, d, overrides=ov)
-                       for c, _, ls, d, ov, pt in studies], sched, jobs, n_resamples=200,
-                      progress=progress)
-        else:  # each study its own map (the same rows and tables, slower)
-            for c, _, ls, d, ov, pt in studies:
+            out = run_all(sched, tasks)
+            if tune_trials is not None and not tuning:
+                tuning = tu.records(probs, dict(zip(keys, out[len(default):], strict=True)))
+        else:  # one study after the other, each its own map (the same tables, slower)
+            for c, _, ls, d, ov, pt in default:
                 run_study(c.scenario, ls, n, seed, pt, d, jobs, sched, overrides=ov,
                           n_resamples=200, progress=progress)
+        t_first = time.perf_counter() - t0 - t_peak
+        if tuning:
+            more = _tuned_studies(default, cell_info, folder, tuning)
+            studies += more
+            if gather:
+                run_all(sched, [(study_task, study_args(c.scenario, ls, n, seed, pt, d, ov, jobs))
+                                for c, _, ls, d, ov, pt in more])
+            else:
+                for c, _, ls, d, ov, pt in more:
+                    run_study(c.scenario, ls, n, seed, pt, d, jobs, sched, overrides=ov,
+                              n_resamples=200, progress=progress)
     finally:
         sched.close()
     rows: list[dict[str, Any]] = []
     for cell, pol, _, d, _, _ in studies:
         rows += _episode_rows(d, cell, pol)
-    t_cells = time.perf_counter() - t0 - t_tune - t_peak
+    t_tuned = time.perf_counter() - t0 - t_peak - t_first
     built = [p for p in POLICIES if p == "default" or tuning]
     table, ranked = [], []
     for pol in built:
@@ -208,7 +237,8 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
            "external": list(extra), "cells": cell_info,
            "skipped": [{"robot": r, "condition": c, "reason": why} for r, c, why in skipped],
            "scores": ranked, "table": table, "wall_time_s": time.perf_counter() - t0,
-           "phases_s": {"tuning": t_tune, "peak_torque": t_peak, "cells": t_cells},
+           "phases_s": {"peak_torque": t_peak, "tuning_and_default_cells": t_first,
+                        "tuned_cells": t_tuned},
            "tuning": None if not tuning else {
                "trials": tune_trials, "episodes_per_trial": EPISODES_PER_TRIAL,
                "metric": TUNING_METRIC, "seed": tuning_seed(seed), "wall_time_s": t_tune,

@@ -1,93 +1,57 @@
-"""Every study of a leaderboard in one map over one scheduler.
+"""The leaderboard's work as few maps over one scheduler, each study a task.
 
-A leaderboard is many small studies: per cell one study of every law (the default policy) and,
-with the tuned policy, one study per law (``cells-tuned/<cell>/<law>/``). Run one after the
-other (:func:`bench.mc.study.run_study`), each study's map ends with one worker idle while the
-other runs the last task, and a tuned study at N = 2 is a single task (one law, two episodes),
-so one of two workers idles through every one of them. Here every study is planned first
-(:func:`bench.mc.study.plan_study`: its store read and verified, its pending specs listed),
-the pending tasks of all of them are mapped on the scheduler in one go (the workers busy until
-the last task), each returned row is filed under its own study, and each study is finished as
-:func:`~bench.mc.study.run_study` finishes it (:func:`bench.mc.study.finish_study`). The rows
-are those of the per-study path (a row is a pure function of its spec), and so are
-``episodes.parquet`` and ``summary.json`` but for ``wall_time_s`` (here: the seconds from the
-start of the map to the study's last row).
+A leaderboard is many small studies: per cell one Monte Carlo study of every law (the default
+policy) and, with the tuned policy, one per law (``cells-tuned/<cell>/<law>/``, at N = 2 two
+episodes), and one Optuna study per robot and law. Run one after the other, each map over the
+workers ends with one worker idle (a tuned cell's study is one or two tasks: one worker idles
+through all of it), and this process spends as long as the workers on each study's own
+bookkeeping (reading and verifying its store, its ``summary.json``'s bootstrap statistics,
+writing its files: about 0.5 s of CPU a study, more than its episodes at N = 2). Here a study
+is one task (:func:`study_task`: :func:`bench.mc.study.run_study` run whole in a worker, its
+episodes one after the other there), and the tasks are mapped in one go (:func:`run_all`), the
+largest first: the workers are busy until the last study, and this process only waits.
 
-Resume and interrupts as :func:`~bench.mc.study.run_study`: the studies with new rows are
-checkpointed every ``checkpoint_s`` seconds and when the map is interrupted or fails (every
-file written atomically, so each store stays a valid one and a rerun computes only what is
-missing).
+A study's rows are a pure function of its specs, so its ``episodes.parquet`` and
+``summary.json`` are those of :func:`~bench.mc.study.run_study` called here (but the
+``wall_time_s``); resume and interrupts are its own: each study checkpoints its rows, a rerun
+reuses every verified row and computes only the missing ones.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-#: seconds between checkpoints of the studies that got new rows
-CHECKPOINT_S = 10.0
+
+def call(task: tuple[Any, Any]) -> Any:
+    """``fn(arg)`` of a task ``(fn, arg)`` (picklable when ``fn`` is a module's function)."""
+    fn, arg = task
+    return fn(arg)
 
 
-def run_plans(plans: Sequence[Any], sched: Any, jobs: int, *, n_resamples: int = 200,
-              progress: bool = False, checkpoint_s: float = CHECKPOINT_S) -> list[Path]:
-    """Run the pending tasks of every planned study (:class:`bench.mc.study.Plan`) in one map
-    over ``sched`` (not closed here), then finish every study; returns their folders.
+def run_all(sched: Any, tasks: Sequence[tuple[Any, Any]]) -> list[Any]:
+    """The results of ``(fn, arg)`` tasks mapped in one go over ``sched`` (a
+    :mod:`bench.mc.schedulers` scheduler, not closed here), in the tasks' order."""
+    out: list[Any] = [None] * len(tasks)
+    for i, r in sched.map_unordered(call, list(tasks)):
+        out[i] = r
+    return out
 
-    Args:
-        plans: the studies (distinct folders).
-        sched: a :mod:`bench.mc.schedulers` scheduler.
-        jobs: its workers (each study's task size as :func:`~bench.mc.study.run_study`'s).
-        n_resamples: bootstrap resamples of each ``summary.json``.
-        progress: a progress bar over episodes.
-        checkpoint_s: seconds between checkpoints.
 
-    Raises:
-        ConfigError: two plans with one folder.
-    """
-    from bench.errors import ConfigError
-    from bench.mc.study import finish_study
-    from bench.mc.tasks import run_task
-    from bench.progress import progress as bar_of
+def study_task(args: dict[str, Any]) -> Path:
+    """One study run whole in this process (:func:`bench.mc.study.run_study` on the serial
+    scheduler; ``args``: its arguments by name, ``jobs`` the leaderboard's, which sizes the
+    study's tasks as in a study of its own)."""
+    from bench.mc.schedulers import Serial
+    from bench.mc.study import run_study
 
-    folders = [p.out.resolve() for p in plans]
-    if len(set(folders)) != len(folders):
-        raise ConfigError("leaderboard: two studies planned into one folder")
-    owner, tasks = [], []
-    for j, p in enumerate(plans):
-        for t in p.tasks(jobs):
-            owner.append(j)
-            tasks.append(t)
-    if tasks and hasattr(sched, "prepare"):  # Dask: the outside controllers' files
-        sched.prepare(sorted({c for p in plans for c in p.controllers}))
-    rows = [dict(p.kept) for p in plans]
-    done = [0.0] * len(plans)
-    dirty: set[int] = set()
+    return run_study(scheduler=Serial(), **args)
 
-    def save() -> None:
-        for j in sorted(dirty):
-            plans[j].checkpoint(rows[j])
-        dirty.clear()
 
-    t0 = last = time.perf_counter()
-    bar = bar_of(sum(len(t) for t in tasks), f"{len(plans)} studies ({sched.description})",
-                 unit="episode", quiet=not progress, leave=False)
-    try:
-        for i, result in sched.map_unordered(run_task, tasks):
-            j = owner[i]
-            for r in result:
-                rows[j][(r["episode"], r["controller"])] = r
-            dirty.add(j)
-            done[j] = time.perf_counter() - t0
-            bar.update(len(result))
-            if time.perf_counter() - last > checkpoint_s:
-                save()
-                last = time.perf_counter()
-    except BaseException:
-        save()  # keep what finished (interrupt, a lost scheduler, a failed run)
-        raise
-    finally:
-        bar.close()
-    return [finish_study(p, r, w, n_resamples=n_resamples)
-            for p, r, w in zip(plans, rows, done, strict=True)]
+def study_args(scenario: str, laws: list[str], n: int, seed: int, perturb: list[str],
+               folder: Path, overrides: dict[str, Any], jobs: int) -> dict[str, Any]:
+    """The arguments of :func:`study_task` of a leaderboard study."""
+    return {"scenario": scenario, "controllers": laws, "n_episodes": n, "seed": seed,
+            "perturbations": perturb, "out_dir": folder, "jobs": jobs,
+            "overrides": overrides, "n_resamples": 200}

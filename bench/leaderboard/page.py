@@ -89,7 +89,8 @@ def chapter(res: dict[str, Any]) -> str:
                      f"{_flags(s)} |")
     t = res.get("tuning")
     if t:
-        lines += ["", f"## Tuning ({t['wall_time_s']:.0f} s)", "",
+        wall = "" if t.get("wall_time_s") is None else f" ({t['wall_time_s']:.0f} s)"
+        lines += ["", f"## Tuning{wall}", "",
                   "| robot | law | tuned | error, defaults | error, best | best trial | "
                   "complete / diverged / failed |", "|---|---|---|---:|---:|---:|---|"]
         for st in t["studies"]:

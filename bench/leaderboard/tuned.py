@@ -71,38 +71,39 @@ def problem(robot: Any, law: str, seed: int, trials: int,
     return prob
 
 
+def problems(robots: list[Any], laws: list[str], seed: int, trials: int,
+             overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
+    """Per (robot, law) its study (:func:`problem`; None: the law keeps its defaults)."""
+    return {(r.name, law): problem(r, law, seed, trials, overrides)
+            for r in robots for law in laws}
+
+
+def records(probs: dict[tuple[str, str], Any],
+            results: dict[tuple[str, str], Any]) -> dict[tuple[str, str], Any]:
+    """Per (robot, law) the :func:`record` of its study's result."""
+    return {k: record(k[1], p, results.get(k)) for k, p in probs.items()}
+
+
 def tune(folder: Path, robots: list[Any], laws: list[str], seed: int, trials: int,
-         runner: Any, overrides: dict[str, Any] | None = None,
-         sched: Any = None) -> dict[tuple[str, str], Any]:
+         runner: Any, overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
     """Run (or resume) every study into ``folder`` (``tuning/``, ``runs/``) through ``runner``
     (a :class:`~bench.studies.registry.Runner` running into ``folder``, holding its lock: the
-    caller's, e.g. ``bench.pipeline.pool.job_runner``); returns per (robot, law) the record
-    :func:`record` makes.
-
-    With a scheduler ``sched`` (:mod:`bench.mc.schedulers`) and a runner that is picklable and
-    runs its jobs in the calling process (``runner.in_process``), each study runs whole as one
-    task of ``sched`` (its trials in sequence, the studies side by side: Optuna's bookkeeping,
-    most of a one-episode trial's cost, runs in the workers too); else the studies advance one
-    trial per round through ``runner`` (:func:`~bench.studies.optimize.optimize_many`). A
-    study's trials depend on its seed and its own earlier values only, so the records are the
-    same either way."""
+    caller's, e.g. ``bench.pipeline.pool.job_runner``), one trial of every study per round
+    (:func:`~bench.studies.optimize.optimize_many`); returns per (robot, law) the record
+    :func:`record` makes. :mod:`bench.leaderboard.build` runs each study whole as a task
+    instead (:func:`study_task`), when the runner runs in the calling process: a study's
+    trials depend on its seed and its own earlier values only, so the records are the same."""
     from bench.studies.optimize import optimize_many
 
-    probs = {(r.name, law): problem(r, law, seed, trials, overrides)
-             for r in robots for law in laws}
+    probs = problems(robots, laws, seed, trials, overrides)
     todo = [(k, p) for k, p in probs.items() if p is not None]
-    if sched is not None and getattr(runner, "in_process", False):
-        res: list[Any] = [None] * len(todo)
-        for i, r in sched.map_unordered(study_task, [(p, folder, runner) for _, p in todo]):
-            res[i] = r
-    else:
-        res = optimize_many([p for _, p in todo], folder, runner)
-    done = dict(zip([k for k, _ in todo], res, strict=True))
-    return {k: record(k[1], p, done.get(k)) for k, p in probs.items()}
+    res = optimize_many([p for _, p in todo], folder, runner)
+    return records(probs, dict(zip([k for k, _ in todo], res, strict=True)))
 
 
 def study_task(task: tuple[Any, Path, Any]) -> dict[str, Any]:
-    """One study run whole (``(problem, folder, runner)``; picklable: a scheduler's task)."""
+    """One study run whole (``(problem, folder, runner)``, the runner picklable and running
+    its jobs where it is called: a scheduler's task)."""
     from bench.studies.optimize import optimize
 
     prob, folder, runner = task

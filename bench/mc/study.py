@@ -29,7 +29,6 @@ import math
 import sys
 import time
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -164,108 +163,6 @@ def _batch_size(n_specs: int, workers: int) -> int:
     return max(1, min(16, math.ceil(n_specs / (4 * max(1, workers)))))
 
 
-@dataclass
-class Plan:
-    """A study planned but not run (:func:`plan_study`): its identity and store, the rows kept
-    from ``episodes.parquet`` and the specs still to run; :meth:`tasks` groups them,
-    :meth:`checkpoint` writes the rows so far, :func:`finish_study` writes the summary."""
-
-    scenario: str
-    controllers: list[str]
-    n_episodes: int
-    seed: int
-    perturbations: list[str]
-    out: Path
-    overrides: dict[str, Any]
-    key: str
-    units: dict[str, str]
-    columns: list[str]
-    stored: Any  # bench.mc.store.Stored
-    kept: dict[tuple[int, str], dict[str, Any]]
-    old: dict[tuple[int, str], dict[str, Any]]
-    specs: list[dict[str, Any]]
-
-    @property
-    def path(self) -> Path:
-        return self.out / "episodes.parquet"
-
-    def tasks(self, jobs: int, batch: int | None = None) -> list[list[dict[str, Any]]]:
-        """The pending specs as tasks (:func:`~bench.mc.tasks.make_tasks`; ``batch`` None:
-        :func:`_batch_size` of the pending specs over ``jobs`` workers)."""
-        return make_tasks(self.specs, batch or _batch_size(len(self.specs), jobs))
-
-    def checkpoint(self, rows: dict[tuple[int, str], dict[str, Any]]) -> None:
-        """Write ``rows`` (the kept ones and those computed so far) to ``episodes.parquet``,
-        in (episode, controller) order (atomic)."""
-        rank = {c: j for j, c in enumerate(self.controllers)}
-        order = sorted(rows, key=lambda k: (k[0], rank[k[1]]))
-        write_table(self.path, to_table([rows[k] for k in order], self.key, FIXED))
-
-
-def plan_study(scenario: str, controllers: Sequence[str], n_episodes: int, seed: int,
-               perturbations: Sequence[str], out_dir: str | Path, *,
-               overrides: dict[str, Any] | None = None,
-               metrics: Sequence[str] = DEFAULT_METRICS) -> Plan:
-    """Check a study, read its store (a damaged row's note on stderr) and list what is left to
-    run: the first half of :func:`run_study` (arguments as there).
-
-    Raises:
-        ConfigError: a bad perturbation, controller list, size or metric.
-    """
-    controllers = list(controllers)
-    if not controllers or len(set(controllers)) != len(controllers):
-        raise ConfigError(f"controllers must be distinct and non-empty, got {controllers}")
-    if int(n_episodes) < 1:
-        raise ConfigError(f"n_episodes must be >= 1, got {n_episodes}")
-    check_size(int(n_episodes), len(controllers), seed)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    base = dict(overrides or {})
-    key = study_key(scenario, controllers, seed, perturbations, base)
-    units: dict[str, str] = {}
-    for c in controllers:  # before any episode runs: a bad metric is refused at once
-        units = {**column_units(scenario, c, base), **units}
-    columns = metric_columns(list(metrics), units)
-    stored = read_rows(out / "episodes.parquet", key, KEYS)
-    if stored.note:
-        print(stored.note, file=sys.stderr, flush=True)
-    # every verified row is kept in the file: shrinking a study keeps its later episodes
-    kept = {(r["episode"], r["controller"]): r for r in stored.rows
-            if r["episode"] >= 0 and r["controller"] in controllers}
-    old = {k: r for k, r in kept.items() if k[0] < n_episodes}
-    todo = sorted({i for i in range(n_episodes) for c in controllers if (i, c) not in old})
-    specs = [s for s in episode_specs(scenario, controllers, todo, seed, perturbations, base)
-             if (s["episode"], s["controller"]) not in old]
-    return Plan(scenario, controllers, int(n_episodes), seed, list(perturbations), out, base,
-                key, units, columns, stored, kept, old, specs)
-
-
-def finish_study(plan: Plan, rows: dict[tuple[int, str], dict[str, Any]], wall: float, *,
-                 n_resamples: int = 2000) -> Path:
-    """Write ``episodes.parquet`` and ``summary.json`` of a planned study from ``rows`` (every
-    (episode, controller) of episodes 0 … n−1; ``wall``: its run's seconds): the second half
-    of :func:`run_study`; returns its folder."""
-    from bench.results.key import versions
-    from benchcore.jsonio import write_json
-
-    p = plan
-    plan.checkpoint(rows)
-    order = [rows[(i, c)] for i in range(p.n_episodes) for c in p.controllers]
-    summary = {
-        "study_key": p.key, "scenario": p.scenario, "controllers": p.controllers,
-        "n_episodes": p.n_episodes, "seed": p.seed, "perturbations": p.perturbations,
-        "overrides": p.overrides, "computed": len(p.specs), "reused": len(p.old),
-        "damaged": p.stored.damaged, "stored_beyond": len(p.kept) - len(p.old),
-        "wall_time_s": wall, "metrics": p.columns,
-        "units": {c: p.units[c] for c in p.columns}, "column_units": p.units,
-        "stats": stats.summarize(order, p.controllers, p.columns, seed=p.seed,
-                                 n_resamples=n_resamples),
-        "versions": versions(),
-    }
-    write_json(p.out / "summary.json", summary)
-    return p.out
-
-
 def run_study(scenario: str, controllers: Sequence[str], n_episodes: int, seed: int,
               perturbations: Sequence[str], out_dir: str | Path, jobs: int = 1,
               scheduler: Scheduler | None = None, *, overrides: dict[str, Any] | None = None,
@@ -274,10 +171,7 @@ def run_study(scenario: str, controllers: Sequence[str], n_episodes: int, seed: 
     """Run (or resume) a study; returns ``out_dir``.
 
     Finished rows are written to ``episodes.parquet`` every ``checkpoint_s`` seconds and when
-    the study is interrupted, so a rerun computes only the missing episodes. The study is
-    :func:`plan_study`, its tasks mapped on the scheduler (:func:`drain`), then
-    :func:`finish_study`; several studies can share one map the same way
-    (:func:`bench.leaderboard.gather.run_plans`).
+    the study is interrupted, so a rerun computes only the missing episodes.
 
     Args:
         scenario: registered scenario name.
@@ -299,24 +193,65 @@ def run_study(scenario: str, controllers: Sequence[str], n_episodes: int, seed: 
     Raises:
         ConfigError: a bad perturbation, controller list, size or metric.
     """
+    from bench.results.key import versions
+    from benchcore.jsonio import write_json
+
     controllers = list(controllers)
     if not controllers or len(set(controllers)) != len(controllers):
         raise ConfigError(f"controllers must be distinct and non-empty, got {controllers}")
     if int(n_episodes) < 1 or int(jobs) < 1:
         raise ConfigError(f"n_episodes and jobs must be >= 1, got {n_episodes}, {jobs}")
-    plan = plan_study(scenario, controllers, n_episodes, seed, perturbations, out_dir,
-                      overrides=overrides, metrics=metrics)
+    check_size(int(n_episodes), len(controllers), seed)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    base = dict(overrides or {})
+    key = study_key(scenario, controllers, seed, perturbations, base)
+    units: dict[str, str] = {}
+    for c in controllers:  # before any episode runs: a bad metric is refused at once
+        units = {**column_units(scenario, c, base), **units}
+    columns = metric_columns(list(metrics), units)
+    path = out / "episodes.parquet"
+    stored = read_rows(path, key, KEYS)
+    if stored.note:
+        print(stored.note, file=sys.stderr, flush=True)
+    # every verified row is kept in the file: shrinking a study keeps its later episodes
+    kept = {(r["episode"], r["controller"]): r for r in stored.rows
+            if r["episode"] >= 0 and r["controller"] in controllers}
+    old = {k: r for k, r in kept.items() if k[0] < n_episodes}
+    todo = sorted({i for i in range(n_episodes) for c in controllers if (i, c) not in old})
+    specs = [s for s in episode_specs(scenario, controllers, todo, seed, perturbations, base)
+             if (s["episode"], s["controller"]) not in old]
     own = scheduler is None
     sched: Scheduler = get_scheduler(None, jobs) if own else scheduler  # type: ignore[assignment]
-    if plan.specs and hasattr(sched, "prepare"):  # Dask: the outside controllers' files
+    if specs and hasattr(sched, "prepare"):  # Dask: the outside controllers' files
         sched.prepare(controllers)
-    tasks = plan.tasks(jobs, batch)
-    rows = dict(plan.kept)
+    tasks = make_tasks(specs, batch or _batch_size(len(specs), jobs))
+    rows = dict(kept)
+    rank = {c: j for j, c in enumerate(controllers)}
+
+    def checkpoint() -> None:
+        order = sorted(rows, key=lambda k: (k[0], rank[k[1]]))
+        write_table(path, to_table([rows[k] for k in order], key, FIXED))
+
     t0 = time.perf_counter()
-    bar = _progress(progress, len(plan.specs), f"{scenario} ({sched.description})")
-    drain(sched, run_task, tasks, rows, lambda r: (r["episode"], r["controller"]),
-          lambda: plan.checkpoint(rows), bar, checkpoint_s, close=own)
-    return finish_study(plan, rows, time.perf_counter() - t0, n_resamples=n_resamples)
+    bar = _progress(progress, len(specs), f"{scenario} ({sched.description})")
+    drain(sched, run_task, tasks, rows, lambda r: (r["episode"], r["controller"]), checkpoint,
+          bar, checkpoint_s, close=own)
+    wall = time.perf_counter() - t0
+    checkpoint()
+    order = [rows[(i, c)] for i in range(n_episodes) for c in controllers]
+    summary = {
+        "study_key": key, "scenario": scenario, "controllers": controllers,
+        "n_episodes": n_episodes, "seed": seed, "perturbations": list(perturbations),
+        "overrides": base, "computed": len(specs), "reused": len(old),
+        "damaged": stored.damaged, "stored_beyond": len(kept) - len(old), "wall_time_s": wall,
+        "metrics": columns, "units": {c: units[c] for c in columns}, "column_units": units,
+        "stats": stats.summarize(order, controllers, columns, seed=seed,
+                                 n_resamples=n_resamples),
+        "versions": versions(),
+    }
+    write_json(out / "summary.json", summary)
+    return out
 
 
 def drain(sched: Scheduler, fn: Any, tasks: Sequence[Any], rows: dict[Any, dict[str, Any]],
