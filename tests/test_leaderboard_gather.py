@@ -12,10 +12,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from bench.leaderboard.build import build
-from bench.leaderboard.gather import run_plans
+from bench.leaderboard.gather import run_all, study_args, study_task
 from bench.mc.schedulers import Serial
 from bench.mc.store import read_rows
-from bench.mc.study import KEYS, plan_study
 
 KW = {"n": 2, "seed": 3, "controllers": ["pd", "slotine_li"], "robots": ["rt"],
       "conditions": ["nominal", "delay"], "overrides": {"duration": 1.5}, "n_resamples": 50}
@@ -39,7 +38,7 @@ def test_one_map_gives_the_per_study_stores_and_tables(tmp_path: Path) -> None:
     assert _tables(tmp_path / "per") == _tables(tmp_path / "one")
     for s in STUDIES:
         assert _store(tmp_path / "per" / s) == _store(tmp_path / "one" / s)
-    assert set(res["phases_s"]) == {"tuning", "peak_torque", "cells"}
+    assert set(res["phases_s"]) == {"peak_torque", "tuning_and_default_cells", "tuned_cells"}
 
 
 def test_tuning_studies_run_whole_in_the_workers_with_the_same_records(tmp_path: Path) -> None:
@@ -82,53 +81,52 @@ def test_a_partly_finished_leaderboard_resumes_what_is_missing(tmp_path: Path) -
     assert json.loads((nominal / "summary.json").read_text())["computed"] == 0
 
 
-class _Interrupted(Serial):
-    """A serial scheduler interrupted (Ctrl-C) after ``after`` tasks."""
-
-    def __init__(self, after: int) -> None:
-        self.after = after
-
-    def map_unordered(self, fn, tasks):
-        for i, r in super().map_unordered(fn, tasks):
-            if i == self.after:
-                raise KeyboardInterrupt
-            yield i, r
-
-
-def _plans(folder: Path) -> list[Any]:
+def _tasks(folder: Path) -> list[Any]:
     from bench.leaderboard.conditions import cells
 
-    todo, _ = cells(["rt"], ["nominal", "delay"], KW["overrides"])
-    return [plan_study(c.scenario, ["computed_torque", "pd"], 2, KW["seed"], c.perturb,
-                       folder / c.name, overrides=c.overrides) for c in todo]
+    todo, _ = cells(["rt"], ["nominal", "delay", "sensors"], KW["overrides"])
+    return [(study_task, study_args(c.scenario, ["computed_torque", "pd"], 2, KW["seed"],
+                                    list(c.perturb), folder / c.name, c.overrides, 2))
+            for c in todo]
 
 
-def test_an_interrupt_leaves_every_store_valid_and_a_rerun_completes_it(tmp_path: Path) -> None:
-    plans = _plans(tmp_path / "cut")
-    assert [len(p.tasks(1)) for p in plans] == [4, 4]  # one episode of one law a task
+def test_an_interrupt_leaves_every_store_valid_and_a_rerun_completes_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Interrupted in the second of three studies (inside it: run_study checkpoints what
+    finished), the first is complete, the second's store valid, the third not begun; a rerun
+    computes only what is missing and gives the uninterrupted stores."""
+    from bench.mc import study
+    from bench.mc.study import KEYS, study_key
+
+    tasks = _tasks(tmp_path / "cut")
+    assert all(t[1]["jobs"] == 2 for t in tasks)  # 4 specs a study: tasks of one episode
+    real, seen = study.run_task, []
+
+    def cut(task):  # Ctrl-C in the 6th task of episodes: the second study's second
+        seen.append(1)
+        if len(seen) == 6:
+            raise KeyboardInterrupt
+        return real(task)
+
+    monkeypatch.setattr(study, "run_task", cut)
     with pytest.raises(KeyboardInterrupt):
-        run_plans(plans, _Interrupted(after=5), 1, n_resamples=50, checkpoint_s=1e9)
-    # the five tasks that finished are stored, verified (no damaged row), nothing else
-    got = [read_rows(p.path, p.key, KEYS) for p in plans]
-    assert [g.damaged for g in got] == [0, 0] and [len(g.rows) for g in got] == [4, 1]
-    assert not any((p.out / "summary.json").exists() for p in plans)
-    again = _plans(tmp_path / "cut")
-    assert [len(p.specs) for p in again] == [0, 3]  # only the missing episodes
-    run_plans(again, Serial(), 1, n_resamples=50)
-    whole = _plans(tmp_path / "whole")
-    run_plans(whole, Serial(), 1, n_resamples=50)
-    for p, q in zip(again, whole, strict=True):
-        a, b = _store(p.out), _store(q.out)
-        assert a[0] == b[0]  # the same rows, digests included
-        assert a[1]["stats"] == b[1]["stats"] and a[1]["computed"] + a[1]["reused"] == 4
-
-
-def test_two_plans_into_one_folder_are_refused(tmp_path: Path) -> None:
-    from bench.errors import ConfigError
-
-    p = _plans(tmp_path)[0]
-    with pytest.raises(ConfigError, match="one folder"):
-        run_plans([p, p], Serial(), 1)
+        run_all(Serial(), tasks)
+    monkeypatch.setattr(study, "run_task", real)
+    first, second, third = (t[1] for t in tasks)
+    assert (first["out_dir"] / "summary.json").is_file()
+    assert not (second["out_dir"] / "summary.json").exists()
+    assert not (third["out_dir"] / "episodes.parquet").exists()
+    key = study_key(second["scenario"], second["controllers"], KW["seed"],
+                    second["perturbations"], second["overrides"])
+    got = read_rows(second["out_dir"] / "episodes.parquet", key, KEYS)
+    assert got.damaged == 0 and len(got.rows) == 1  # the one task that finished
+    run_all(Serial(), tasks)
+    whole = _tasks(tmp_path / "whole")
+    run_all(Serial(), whole)
+    for (_, a), (_, b) in zip(tasks, whole, strict=True):
+        x, y = _store(a["out_dir"]), _store(b["out_dir"])
+        assert x[0] == y[0] and x[1]["stats"] == y[1]["stats"]  # rows, digests, statistics
+    assert json.loads((second["out_dir"] / "summary.json").read_text())["reused"] == 1
 
 
 def test_a_per_parameter_gain_is_scaled_where_the_parameter_count_differs() -> None:
