@@ -34,9 +34,10 @@ lock:
 # and two arm videos cost about a minute of rendering): `make video` renders them when asked
 bench: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT)
-	@# the leaderboard at make bench size, both gain policies, its chapter into the report
-	@# (its cells, N and tuning budget keep it under a fifth of make bench: docs/leaderboard.md)
-	$(BIN)/python -m bench leaderboard --episodes 2 --tune-trials 4 --robot rt --condition nominal --condition delay --duration 2 --jobs $(JOBS) --out $(OUT)/leaderboard --report $(OUT) --quiet
+	@# the whole leaderboard (every robot and condition) at make bench size, both gain policies,
+	@# its chapter into the report (N, budget and 1.5-s episodes keep it under a fifth of
+	@# make bench: docs/leaderboard.md)
+	$(BIN)/python -m bench leaderboard --episodes 2 --tune-trials 4 --duration 1.5 --jobs $(JOBS) --out $(OUT)/leaderboard --report $(OUT) --quiet
 
 # the whole benchmark with the claims' robustness study at full size (N = 200 perturbed
 # episodes per run; the finished episodes of `make bench` are reused)
