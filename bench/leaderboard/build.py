@@ -198,9 +198,9 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
                 t_tune = time.perf_counter() - t_tune
         studies = list(default)
         if gather:
-            out = run_all(sched, tasks)
+            done = run_all(sched, tasks)
             if tune_trials is not None and not tuning:
-                tuning = tu.records(probs, dict(zip(keys, out[len(default):], strict=True)))
+                tuning = tu.records(probs, dict(zip(keys, done[len(default):], strict=True)))
         else:  # one study after the other, each its own map (the same tables, slower)
             for c, _, ls, d, ov, pt in default:
                 run_study(c.scenario, ls, n, seed, pt, d, jobs, sched, overrides=ov,
