@@ -82,12 +82,52 @@ def _episode_rows(folder: Path, cell: Cell, policy: str = "default") -> list[dic
     return out
 
 
+def _default_studies(todo: list[Cell], laws: list[str], folder: Path,
+                     peaks: dict[str, list[float]]) -> tuple[list[tuple[Any, ...]],
+                                                             list[dict[str, Any]]]:
+    """The default policy's studies, one per cell, as ``(cell, policy, laws, folder,
+    overrides, perturbations)``, and the cells' records of ``leaderboard.json``."""
+    studies: list[tuple[Any, ...]] = []
+    info = []
+    for cell in todo:
+        ov = dict(cell.overrides)
+        if cell.torque_fraction is not None:
+            ov["torque_limits"] = [round(cell.torque_fraction * p, 6) for p in peaks[cell.name]]
+        studies.append((cell, "default", laws, folder / "cells" / cell.name, ov,
+                        list(cell.perturb)))
+        info.append({"cell": cell.name, "robot": cell.robot, "condition": cell.condition,
+                     "scenario": cell.scenario, "overrides": ov, "perturb": list(cell.perturb),
+                     "summary": f"cells/{cell.name}/summary.json"})
+    return studies, info
+
+
+def _tuned_studies(default: list[tuple[Any, ...]], info: list[dict[str, Any]],
+                   folder: Path, tuning: dict[tuple[str, str], Any]) -> list[tuple[Any, ...]]:
+    """The tuned policy's studies, one per cell and law, the cell's keys and the law's tuned
+    gains; each cell's record gets the gains ``scaled`` to its parameter count and the laws
+    ``undrawn`` (reading none of its draws, :func:`bench.leaderboard.tuned.drawn`)."""
+    from bench.leaderboard.tuned import cell_overrides, drawn
+
+    studies: list[tuple[Any, ...]] = []
+    for (cell, _, laws, _, ov, _), rec in zip(default, info, strict=True):
+        scaled, draws = {}, drawn(cell.scenario, cell.perturb, laws, ov)
+        for law in laws:
+            tov, sc = cell_overrides(tuning[(cell.robot, law)], cell.scenario, ov)
+            scaled.update({law: sc} if sc else {})
+            studies.append((cell, "tuned", [law], folder / "cells-tuned" / cell.name / law,
+                            {**ov, **tov}, draws[law]))
+        undrawn = [law for law, d in draws.items() if len(d) < len(cell.perturb)]
+        rec.update({**({"scaled": scaled} if scaled else {}),
+                    **({"undrawn": undrawn} if undrawn else {})})
+    return studies
+
+
 def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
           controllers: Sequence[str] | None = None, extra: Sequence[str] = (),
           robots: list[str] | None = None, conditions: list[str] | None = None,
           overrides: dict[str, Any] | None = None, n_resamples: int = 2000,
           progress: bool = False, tune_trials: int | None = None,
-          runner: Any = None) -> dict[str, Any]:
+          runner: Any = None, gather: bool = True) -> dict[str, Any]:
     """Run (or resume) the leaderboard into ``out``; returns ``leaderboard.json``'s content.
 
     Args:
@@ -105,10 +145,14 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
             None: the default policy only).
         runner: the tuning trials' :class:`~bench.studies.registry.Runner` into ``out``
             (needed with ``tune_trials``; the CLI passes ``bench.pipeline.pool.job_runner``).
+        gather: every cell's studies in one map over the workers
+            (:func:`bench.leaderboard.gather.run_plans`); False: one study after the other
+            (:func:`bench.mc.study.run_study`). The tables do not depend on it.
 
     Raises:
         ConfigError: a bad size, law list, robot, condition, key or budget.
     """
+    from bench.leaderboard.gather import run_all, study_args, study_task
     from bench.mc.schedulers import get_scheduler
     from bench.mc.study import run_study
     from bench.results.key import versions
@@ -123,45 +167,61 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
     todo, skipped = cells(robots, conditions, overrides)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    rows: list[dict[str, Any]] = []
-    cell_info = []
     t0 = time.perf_counter()
     tuning: dict[tuple[str, str], Any] = {}
-    if tune_trials is not None:
-        if runner is None:
-            raise ConfigError("leaderboard: the tuned policy needs a runner of the tuning "
-                              "trials (python -m bench leaderboard --tune-trials passes one)")
-        from bench.leaderboard.conditions import ROBOTS
-        from bench.leaderboard.tuned import tune
-
-        used = {c.robot for c in todo}
-        tuning = tune(folder, [r for r in ROBOTS if r.name in used], laws, seed, tune_trials,
-                      runner, overrides)
-    t_tune = time.perf_counter() - t0
-    sched = get_scheduler(None, jobs)
+    if tune_trials is not None and runner is None:
+        raise ConfigError("leaderboard: the tuned policy needs a runner of the tuning "
+                          "trials (python -m bench leaderboard --tune-trials passes one)")
+    t_tune = None  # the tuning's own wall time, when it runs apart from the cells
+    sched = get_scheduler(None, jobs)  # one pool for the peaks, the tuning and the cells
     try:
-        for cell in todo:
-            ov = dict(cell.overrides)
-            if cell.torque_fraction is not None:
-                peak = peak_torque(cell)
-                ov["torque_limits"] = [round(cell.torque_fraction * p, 6) for p in peak]
-            d = folder / "cells" / cell.name
-            run_study(cell.scenario, laws, n, seed, cell.perturb, d, jobs, sched,
-                      overrides=ov, n_resamples=200, progress=progress)
-            rows += _episode_rows(d, cell)
-            for law in laws if tuning else ():
-                rec = tuning[(cell.robot, law)]
-                dt = folder / "cells-tuned" / cell.name / law
-                run_study(cell.scenario, [law], n, seed, cell.perturb, dt, jobs, sched,
-                          overrides={**ov, **rec["overrides"]}, n_resamples=200,
-                          progress=progress)
-                rows += _episode_rows(dt, cell, "tuned")
-            cell_info.append({"cell": cell.name, "robot": cell.robot,
-                              "condition": cell.condition, "scenario": cell.scenario,
-                              "overrides": ov, "perturb": list(cell.perturb),
-                              "summary": f"cells/{cell.name}/summary.json"})
+        limited = [c for c in todo if c.torque_fraction is not None]  # in parallel
+        peaks = {limited[i].name: p for i, p in sched.map_unordered(peak_torque, limited)}
+        default, cell_info = _default_studies(todo, laws, folder, peaks)
+        t_peak = time.perf_counter() - t0
+        # the tuning studies and the default cells in one map (neither needs the other),
+        # then the tuned cells in a second; each study a task (:mod:`bench.leaderboard.gather`)
+        tasks: list[tuple[Any, Any]] = [(study_task, study_args(
+            c.scenario, ls, n, seed, pt, d, ov, jobs)) for c, _, ls, d, ov, pt in default]
+        if tune_trials is not None:
+            from bench.leaderboard import tuned as tu
+            from bench.leaderboard.conditions import ROBOTS
+
+            used = [r for r in ROBOTS if r.name in {c.robot for c in todo}]
+            if gather and getattr(runner, "in_process", False):
+                probs = tu.problems(used, laws, seed, tune_trials, overrides)
+                keys = [k for k, p in probs.items() if p is not None]
+                tasks += [(tu.study_task, (probs[k], folder, runner)) for k in keys]
+            else:  # rounds of one trial per study through the runner
+                t_tune = time.perf_counter()
+                tuning = tu.tune(folder, used, laws, seed, tune_trials, runner, overrides)
+                t_tune = time.perf_counter() - t_tune
+        studies = list(default)
+        if gather:
+            done = run_all(sched, tasks)
+            if tune_trials is not None and not tuning:
+                tuning = tu.records(probs, dict(zip(keys, done[len(default):], strict=True)))
+        else:  # one study after the other, each its own map (the same tables, slower)
+            for c, _, ls, d, ov, pt in default:
+                run_study(c.scenario, ls, n, seed, pt, d, jobs, sched, overrides=ov,
+                          n_resamples=200, progress=progress)
+        t_first = time.perf_counter() - t0 - t_peak
+        if tuning:
+            more = _tuned_studies(default, cell_info, folder, tuning)
+            studies += more
+            if gather:
+                run_all(sched, [(study_task, study_args(c.scenario, ls, n, seed, pt, d, ov, jobs))
+                                for c, _, ls, d, ov, pt in more])
+            else:
+                for c, _, ls, d, ov, pt in more:
+                    run_study(c.scenario, ls, n, seed, pt, d, jobs, sched, overrides=ov,
+                              n_resamples=200, progress=progress)
     finally:
         sched.close()
+    rows: list[dict[str, Any]] = []
+    for cell, pol, _, d, _, _ in studies:
+        rows += _episode_rows(d, cell, pol)
+    t_tuned = time.perf_counter() - t0 - t_peak - t_first
     built = [p for p in POLICIES if p == "default" or tuning]
     table, ranked = [], []
     for pol in built:
@@ -177,6 +237,8 @@ def build(out: str | Path, *, n: int, seed: int = 0, jobs: int = 1,
            "external": list(extra), "cells": cell_info,
            "skipped": [{"robot": r, "condition": c, "reason": why} for r, c, why in skipped],
            "scores": ranked, "table": table, "wall_time_s": time.perf_counter() - t0,
+           "phases_s": {"peak_torque": t_peak, "tuning_and_default_cells": t_first,
+                        "tuned_cells": t_tuned},
            "tuning": None if not tuning else {
                "trials": tune_trials, "episodes_per_trial": EPISODES_PER_TRIAL,
                "metric": TUNING_METRIC, "seed": tuning_seed(seed), "wall_time_s": t_tune,

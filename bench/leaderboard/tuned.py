@@ -13,12 +13,17 @@ whose root-sum-square over the axes is :math:`\\sqrt n` times the cell metric
   (``SeedSequence([seed, i])``, i < N): the laws are not tuned on the episodes that rank them.
 
 The best trial's gains (never worse than the defaults on the tuning episode, trial 0 being
-the defaults) are then fixed in every cell of that robot (:func:`tuned_overrides`). A law that
-declares no tunable gain keeps its defaults (``tuned: false`` in the record).
+the defaults) are then fixed in every cell of that robot (:func:`cell_overrides`), but for a
+gain given per model parameter (an adaptation gain ``gamma_inv``) in a cell whose model has
+another parameter count (friction or motor parameters added or removed): there the tuned
+factor scales the cell's own default (the one thing the tuning episode says about a vector it
+never ran), and the cell lists the gain under ``scaled``. A law that declares no tunable gain
+keeps its defaults (``tuned: false`` in the record).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -66,20 +71,69 @@ def problem(robot: Any, law: str, seed: int, trials: int,
     return prob
 
 
+def problems(robots: list[Any], laws: list[str], seed: int, trials: int,
+             overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
+    """Per (robot, law) its study (:func:`problem`; None: the law keeps its defaults)."""
+    return {(r.name, law): problem(r, law, seed, trials, overrides)
+            for r in robots for law in laws}
+
+
+def records(probs: dict[tuple[str, str], Any],
+            results: dict[tuple[str, str], Any]) -> dict[tuple[str, str], Any]:
+    """Per (robot, law) the :func:`record` of its study's result."""
+    return {k: record(k[1], p, results.get(k)) for k, p in probs.items()}
+
+
 def tune(folder: Path, robots: list[Any], laws: list[str], seed: int, trials: int,
          runner: Any, overrides: dict[str, Any] | None = None) -> dict[tuple[str, str], Any]:
     """Run (or resume) every study into ``folder`` (``tuning/``, ``runs/``) through ``runner``
     (a :class:`~bench.studies.registry.Runner` running into ``folder``, holding its lock: the
-    caller's, e.g. ``bench.pipeline.pool.job_runner``); returns per (robot, law) the record
-    :func:`record` makes."""
+    caller's, e.g. ``bench.pipeline.pool.job_runner``), one trial of every study per round
+    (:func:`~bench.studies.optimize.optimize_many`); returns per (robot, law) the record
+    :func:`record` makes. :mod:`bench.leaderboard.build` runs each study whole as a task
+    instead (:func:`study_task`), when the runner runs in the calling process: a study's
+    trials depend on its seed and its own earlier values only, so the records are the same."""
     from bench.studies.optimize import optimize_many
 
-    probs = {(r.name, law): problem(r, law, seed, trials, overrides)
-             for r in robots for law in laws}
+    probs = problems(robots, laws, seed, trials, overrides)
     todo = [(k, p) for k, p in probs.items() if p is not None]
     res = optimize_many([p for _, p in todo], folder, runner)
-    done = dict(zip([k for k, _ in todo], res, strict=True))
-    return {k: record(k[1], p, done.get(k)) for k, p in probs.items()}
+    return records(probs, dict(zip([k for k, _ in todo], res, strict=True)))
+
+
+def study_task(task: tuple[Any, Path, Any]) -> dict[str, Any]:
+    """One study run whole (``(problem, folder, runner)``, the runner picklable and running
+    its jobs where it is called: a scheduler's task)."""
+    from bench.studies.optimize import optimize
+
+    prob, folder, runner = task
+    return optimize(prob, folder, runner)
+
+
+def drawn(scenario: str, perturb: Sequence[str], laws: Sequence[str],
+          overrides: dict[str, Any]) -> dict[str, list[str]]:
+    """Per law, the cell's draws it reads (a tuned study runs one law, and a draw no law of a
+    study reads is refused, :func:`bench.mc.perturb.check`): the panda_real cell draws θ̂(0),
+    which a law without estimates never reads; its episodes are one plant, drawn or not.
+
+    Raises:
+        ConfigError: a law that reads none of the draws in a cell where the run-level seed
+            acts (its encoder noise would not be the default cell's).
+    """
+    from bench.experiments.applies import seed_acts
+    from bench.experiments.scenarios import get_scenario
+    from bench.mc import perturb as pert
+
+    sc = get_scenario(scenario)
+    specs = [pert.parse(p) for p in perturb]
+    readers = pert.check(specs, sc, list(laws), dict(overrides))
+    out = {}
+    for law in laws:
+        out[law] = [t for t, p in zip(perturb, specs, strict=True) if law in readers[p.key]]
+        if len(out[law]) < len(specs) and seed_acts(sc.effective(overrides, law)):
+            raise ConfigError(f"leaderboard: {law} reads no draw of {list(perturb)} on "
+                              f"{scenario}, whose encoder noise the episode seed sets")
+    return out
 
 
 def record(law: str, prob: Any, res: dict[str, Any] | None) -> dict[str, Any]:
@@ -94,6 +148,29 @@ def record(law: str, prob: Any, res: dict[str, Any] | None) -> dict[str, Any]:
     shared = {k: v for k, v in fixed.items() if k not in prob.extra}  # not the draw's keys
     gains = {f"{law}.{k}": v for k, v in res["best"]["gains"].items()}
     return {"law": law, "tuned": True, "overrides": {**shared, **gains},
+            "factors": {f"{law}.{k}": v for k, v in res["best"]["factors"].items()},
             "trials": prob.n_trials, "sampler_seed": prob.seed, "scenario": prob.scenario,
             "default_value": res["printed"]["value"], "best_value": res["best"]["value"],
             "best_trial": res["best"]["number"], "counts": res["counts"]}
+
+
+def cell_overrides(rec: dict[str, Any], scenario: str,
+                   overrides: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """The tuned policy's keys of a cell (scenario ``scenario`` with the cell's
+    ``overrides``) from a :func:`record`, and the gains scaled rather than copied: a
+    per-parameter gain whose tuned list does not fit the cell's parameter count is the tuned
+    factor times the cell's own default (the product :class:`~bench.studies.optimize_space.Gain`
+    takes), every other gain the tuned value itself."""
+    from bench.experiments.scenarios import get_scenario
+
+    out = dict(rec["overrides"])
+    if not rec["tuned"]:
+        return out, []
+    cfg = get_scenario(scenario).effective(overrides, rec["law"])
+    scaled = []
+    for k, f in rec["factors"].items():
+        v, d = out[k], cfg[k]
+        if isinstance(v, list) and not (isinstance(d, list) and len(d) == len(v)):
+            out[k] = [x * f for x in d] if isinstance(d, list) else d * f
+            scaled.append(k)
+    return out, scaled
