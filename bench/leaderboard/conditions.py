@@ -71,7 +71,10 @@ class Condition:
 
 
 ROBOTS = (
-    RobotEntry("rt", "RT robot (91.044 ch. 3)", "rt-equivalent", {"duration": 3.0}),
+    # a digital controller at 1 ms (RK4 at 1 ms is converged on the RT robot's plants,
+    # docs/convergence.md), not chapter 3's 0.25-ms stand-in for continuous time
+    RobotEntry("rt", "RT robot (91.044 ch. 3)", "rt-equivalent",
+               {"duration": 3.0, "control_period": 0.001, "physics_dt": 0.001}),
     RobotEntry("xy", "XY-table experiment (91.044 §5.4.1, rigid, diagonal)",
                "xy-exp-rigid-diagonal", {"duration": 3.0}),
     RobotEntry("puma", "PUMA 560", "puma-nominal-8ms", {"duration": 2.0}),
