@@ -51,7 +51,7 @@ MC_KEYS = {
     "episodes": "an integer >= 1",
     "seed": "an integer",
     "perturb": "a list of KEY=DIST strings",
-    "scheduler": "processes | serial | dask-local | tcp://HOST:PORT",
+    "scheduler": "processes | threads | serial | dask-local | tcp://HOST:PORT",
     "jobs": "an integer >= 1",
     "out": "a folder (relative to the configuration file)",
     "metrics": "a list of metric names or columns",

@@ -209,7 +209,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                          "(relative σ), abs-uniform:LO:HI (absolute), choice:[a,b] "
                          "(repeatable; default: none)")
     mc.add_argument("--scheduler", metavar="SPEC",
-                    help="where episodes run: processes | serial | dask-local | "
+                    help="where episodes run: processes | threads | serial | dask-local | "
                          "tcp://HOST:PORT (default: processes; docs/cluster.md)")
     mc.add_argument("--jobs", type=positive_int, metavar="N",
                     help="local workers (default: 1)")

@@ -95,7 +95,7 @@ def scenario_for_file(path: str | Path, package_path: Iterable[str] = (),
 #: the commands whose SCENARIO a model file may replace; ``suite``'s is a list (``--scenario``)
 SINGLE, MANY = ("run", "config", "tune", "video", "mc"), ("suite", "bench")
 #: the schedulers whose workers are forks of this process (they know the file's robot)
-LOCAL_SCHEDULERS = (None, "processes", "serial")
+LOCAL_SCHEDULERS = (None, "processes", "threads", "serial")
 
 
 def apply_robot_file(args: Namespace) -> None:
@@ -121,7 +121,7 @@ def apply_robot_file(args: Namespace) -> None:
         what = "--scenario" if args.cmd in MANY else "a SCENARIO"
         raise ConfigError(f"give {what} or --robot-file, not both")
     if args.cmd == "mc" and args.scheduler not in LOCAL_SCHEDULERS:
-        raise ConfigError(f"--robot-file runs on --scheduler processes or serial, not "
+        raise ConfigError(f"--robot-file runs on --scheduler processes, threads or serial, not "
                           f"{args.scheduler}: that scheduler's workers do not know the file's "
                           f"robot")
     if args.cmd == "video":  # MUJOCO_GL is set before the file's robot imports MuJoCo

@@ -10,6 +10,10 @@ the scheduler, the number of workers or the order of completion.
 - ``processes`` (default): a local :class:`~concurrent.futures.ProcessPoolExecutor` of
   ``--jobs`` workers (in this process for one job);
 - ``serial``: in this process;
+- ``threads``: a :class:`~concurrent.futures.ThreadPoolExecutor` of ``--jobs`` threads in
+  this process (no process pool: what runs in parallel is what releases the GIL, MuJoCo's
+  ``Batch.step``, BLAS and most of numpy; the law's Python takes turns, see
+  docs/architecture.md, "Performance");
 - ``dask-local``: a :class:`distributed.LocalCluster` of ``--jobs`` worker processes (one
   thread each), started for the study and closed after it;
 - ``tcp://HOST:PORT``: an existing Dask scheduler (``dask scheduler``; workers started with
@@ -37,7 +41,7 @@ import struct
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from typing import Any, Protocol
 
 from bench.errors import ConfigError, OutOfRangeError, UnknownNameError
@@ -80,14 +84,21 @@ class Serial:
 class Processes:
     """A local pool of ``jobs`` worker processes."""
 
+    kind = "processes"
+
     def __init__(self, jobs: int) -> None:
+        if int(jobs) < 1:
+            raise OutOfRangeError("jobs", jobs, ">= 1")
         self.jobs = self.workers = int(jobs)
-        self.description = f"processes ×{self.jobs}"
-        self._pool: ProcessPoolExecutor | None = None
+        self.description = f"{self.kind} ×{self.jobs}"
+        self._pool: Executor | None = None
+
+    def _start(self) -> Executor:
+        return ProcessPoolExecutor(max_workers=self.jobs)
 
     def map_unordered(self, fn: Fn, tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(max_workers=self.jobs)
+            self._pool = self._start()
         futures = {self._pool.submit(fn, t): i for i, t in enumerate(tasks)}
         pending = set(futures)
         try:
@@ -103,6 +114,23 @@ class Processes:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+class Threads(Processes):
+    """A pool of ``jobs`` threads in this process (``--scheduler threads``).
+
+    A task is the same pure function as on processes, so its rows are the same bit for bit
+    (tests/test_mc_schedulers.py). The threads share this process's compiled models and
+    Pinocchio models: those are read-only, and a Pinocchio call holds the GIL while it
+    writes its model's data and returns a copy. An interrupt cancels the tasks not started;
+    a task that is running cannot be stopped from outside and ends first (at most one task,
+    ≤ 16 episodes, per thread), then ``close`` returns.
+    """
+
+    kind = "threads"
+
+    def _start(self) -> Executor:
+        return ThreadPoolExecutor(max_workers=self.jobs, thread_name_prefix="mc-task")
 
 
 def parse_address(address: str) -> tuple[str, int]:
@@ -274,7 +302,7 @@ class Dask:
 
 
 #: scheduler specs the command line accepts (``tcp://HOST:PORT`` besides these)
-NAMES = ("processes", "serial", "dask-local")
+NAMES = ("processes", "threads", "serial", "dask-local")
 
 
 def get_scheduler(spec: str | None, jobs: int) -> Scheduler:
@@ -290,6 +318,8 @@ def get_scheduler(spec: str | None, jobs: int) -> Scheduler:
         return Serial() if int(jobs) == 1 else Processes(jobs)
     if spec == "serial":
         return Serial()
+    if spec == "threads":
+        return Threads(jobs)
     if spec == "dask-local":
         return Dask(None, jobs)
     if spec.startswith("tcp://"):

@@ -13,6 +13,9 @@ find the first diverged sample, whatever the block of samples checked at once.
 from __future__ import annotations
 
 import os
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import mujoco
 import numpy as np
@@ -94,16 +97,80 @@ class WarningTrap:
     hook; by default it prints to stderr and appends to ``MUJOCO_LOG.TXT``. While the trap
     is active the messages go to :attr:`messages` and the run ends as diverged at the sample
     whose physics step raised the first one.
+
+    The hook is one for the process, the traps are per thread: while any trap is active the
+    hook is :func:`_route`, which gives a message to the innermost trap of the thread that
+    raised it, so that episodes on several threads (``--scheduler threads``) each get their
+    own. A message from a thread without a trap (a worker of a ``mujoco.batch.Batch`` on 2
+    threads) goes to the batches stepping at that moment (:func:`batch_stepping`): they use
+    a message only as a hint and ask each episode's warning counters which one raised it
+    (:mod:`bench.sim.pooled`). The hook of before is given back when the last trap ends.
     """
 
     def __enter__(self) -> list[str]:
-        self.prev = mujoco.get_mju_user_warning()
         self.messages: list[str] = []
-        mujoco.set_mju_user_warning(self.messages.append)
+        with _LOCK:
+            if not _ACTIVE:
+                _HOOK[0] = mujoco.get_mju_user_warning()
+                mujoco.set_mju_user_warning(_route)
+            _ACTIVE.append(self.messages)
+        _stack().append(self.messages)
         return self.messages
 
     def __exit__(self, *exc: object) -> None:
-        mujoco.set_mju_user_warning(self.prev)
+        _drop(_stack(), self.messages)
+        with _LOCK:
+            _drop(_ACTIVE, self.messages)
+            if not _ACTIVE:
+                mujoco.set_mju_user_warning(_HOOK[0])
+                _HOOK[0] = None
+
+
+_LOCK = threading.Lock()
+#: the messages of every active trap (every thread's), and of the batches in a step
+_ACTIVE: list[list[str]] = []
+_STEPPING: list[list[str]] = []
+#: the hook before the first active trap
+_HOOK: list[object] = [None]
+_LOCAL = threading.local()
+
+
+def _stack() -> list[list[str]]:
+    """This thread's active traps, innermost last."""
+    st = getattr(_LOCAL, "stack", None)
+    if st is None:
+        st = _LOCAL.stack = []
+    return st  # type: ignore[no-any-return]
+
+
+def _drop(lists: list[list[str]], one: list[str]) -> None:
+    """Remove ``one`` itself from ``lists`` (not an equal list: two empty ones are equal)."""
+    del lists[next(i for i, x in enumerate(lists) if x is one)]
+
+
+def _route(text: str) -> None:
+    """The hook while a trap is active (:class:`WarningTrap`)."""
+    own = getattr(_LOCAL, "stack", None)
+    if own:
+        own[-1].append(text)
+        return
+    with _LOCK:
+        targets = list(_STEPPING) or list(_ACTIVE)
+    for t in targets:
+        t.append(text)
+
+
+@contextmanager
+def batch_stepping(messages: list[str]) -> Iterator[None]:
+    """While a ``mujoco.batch.Batch`` steps on worker threads: their messages go to
+    ``messages`` (the batch's trap; :class:`WarningTrap`)."""
+    with _LOCK:
+        _STEPPING.append(messages)
+    try:
+        yield
+    finally:
+        with _LOCK:
+            _drop(_STEPPING, messages)
 
 
 def memory_budget() -> tuple[float, int]:

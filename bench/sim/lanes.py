@@ -22,15 +22,12 @@ import numpy as np
 
 from bench.sim.divergence import engine_error, first_bad
 from bench.sim.law import read_only
-from bench.sim.plant import JointPlant, Plant
+from bench.sim.plant import POOLS, JointPlant, Plant
 from bench.sim.sensing import PositionSensor
 from bench.sim.setup import LoopSetup, Setup, gives_acceleration
 from benchcore.stacked import stack, take
 from controllers.base import Array, Controller
 from controllers.guard import check_initial_state
-
-#: ``MjData`` kept per model for the batches of a process (a batch owns them until the next)
-_DATAS: dict[int, tuple[mujoco.MjModel, list[mujoco.MjData]]] = {}
 
 
 def start_episode(s: LoopSetup, ctrl: Controller | None, d: mujoco.MjData, rows: int,
@@ -164,16 +161,19 @@ class OneLane(Lanes):
 
 
 def _datas(plants: Sequence[Plant]) -> list[mujoco.MjData]:
-    """One ``MjData`` per plant, reset to the model's defaults (as :meth:`Plant.data`)."""
+    """One ``MjData`` per plant, reset to the model's defaults (as :meth:`Plant.data`): kept
+    per model for the batches of a thread (:class:`~bench.sim.plant.DataPools`; a batch
+    owns them until the thread's next)."""
+    pool = POOLS.datas
     out: list[mujoco.MjData] = []
     used: dict[int, int] = {}
     for p in plants:
         m, key = p.model, id(p.model)
-        hit = _DATAS.get(key)
+        hit = pool.get(key)
         if hit is None or hit[0] is not m:
-            if len(_DATAS) > 32:
-                _DATAS.clear()
-            hit = _DATAS[key] = (m, [])
+            if len(pool) > 32:
+                pool.clear()
+            hit = pool[key] = (m, [])
         i = used[key] = used.get(key, -1) + 1
         if i == len(hit[1]):
             hit[1].append(mujoco.MjData(m))

@@ -9,6 +9,7 @@ coordinates with :meth:`Plant.report_coords` after the run (vectorised, off the 
 from __future__ import annotations
 
 import copy
+import threading
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from functools import partial
@@ -26,8 +27,21 @@ from benchcore.indexing import as_slice
 
 Array = NDArray[np.float64]
 
-#: one reusable MjData per model (see :meth:`Plant.data`); the model is kept to check identity
-_DATA: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
+
+
+class DataPools(threading.local):
+    """The reusable ``MjData`` of this thread, by model (the model is kept to check
+    identity): ``data``, one per model (:meth:`Plant.data`); ``datas``, a list per model for a
+    batch (:func:`bench.sim.lanes._datas`). Per thread, so that episodes run on several
+    threads (``--scheduler threads``) never step one ``MjData`` at once."""
+
+    def __init__(self) -> None:
+        self.data: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
+        self.datas: dict[int, tuple[mujoco.MjModel, list[mujoco.MjData]]] = {}
+
+
+#: this thread's reusable MjData
+POOLS = DataPools()
 
 
 class Plant(ABC):
@@ -118,15 +132,15 @@ class Plant(ABC):
         Allocating one costs ≈ 0.6 ms (MuJoCo's default arena), more than the rest of an
         episode's setup, so plants that share a model reuse one; :func:`mujoco.mj_resetData`
         returns it to the state of a fresh allocation. The caller owns it until its next
-        call (episodes run one after the other in a process).
+        call (episodes run one after the other in a thread).
         """
-        key = id(self.model)
-        hit = _DATA.get(key)
+        key, pool = id(self.model), POOLS.data
+        hit = pool.get(key)
         if hit is None or hit[0] is not self.model:
             hit = (self.model, mujoco.MjData(self.model))
-            if len(_DATA) > 32:
-                _DATA.clear()
-            _DATA[key] = hit
+            if len(pool) > 32:
+                pool.clear()
+            pool[key] = hit
         mujoco.mj_resetData(self.model, hit[1])
         return hit[1]
 

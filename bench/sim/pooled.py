@@ -43,7 +43,7 @@ import numpy as np
 
 from bench.errors import OutOfRangeError
 from bench.sim.activation import rk4_scale
-from bench.sim.divergence import engine_error
+from bench.sim.divergence import batch_stepping, engine_error
 from bench.sim.lanes import ManyLanes, _reads_q
 from bench.sim.plant import Plant
 from bench.sim.setup import Setup
@@ -165,7 +165,11 @@ class PooledLanes(ManyLanes):
         np.copyto(self._prev, self._state)
         failed: list[int] = []
         try:
-            self.pool.step(ids, nstep=self.substeps)
+            if self.pool.nthread > 1:  # its workers' messages (bench.sim.divergence)
+                with batch_stepping(warned):
+                    self.pool.step(ids, nstep=self.substeps)
+            else:
+                self.pool.step(ids, nstep=self.substeps)
         except mujoco.batch.SimulationError as exc:  # the others ran to completion
             failed = [int(b) for b in exc.ids]
         if len(warned) != n0:
