@@ -134,7 +134,7 @@ def scheduler_specs(draw: Any) -> str:
     if kind == "word":
         return draw(st.text(st.characters(codec="ascii", exclude_characters="\x00"),
                             min_size=0, max_size=12).filter(
-            lambda s: s not in ("processes", "serial", "dask-local")))
+            lambda s: s not in ("processes", "threads", "serial", "dask-local")))
     if kind == "tcp-text":
         return "tcp://" + draw(st.sampled_from(["", ":", "[::1", "127.0.0.1:", ":8786",
                                                 "127.0.0.1:port", "1.2.3:4:5", "%%:1"]))

@@ -23,7 +23,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from bench.cli.main import main
-from bench.mc.schedulers import Dask, Processes, Serial, get_scheduler
+from bench.mc.schedulers import Dask, Processes, Serial, Threads, get_scheduler
 from bench.mc.study import run_study
 from bench.mc.tasks import run_task
 
@@ -196,6 +196,38 @@ def test_processes_equal_serial(reference, tmp_path):
     assert a.schema.metadata[b"study_key"] == reference.schema.metadata[b"study_key"]
 
 
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_threads_equal_serial(reference, tmp_path, jobs):
+    sched = get_scheduler("threads", jobs)
+    assert isinstance(sched, Threads) and sched.workers == jobs
+    try:
+        a = _table(_study(tmp_path / "t", sched, jobs=jobs))
+        b = _table(_study(tmp_path / "tb", sched, jobs=jobs, batch=None))  # batched tasks
+    finally:
+        sched.close()
+    assert a.equals(reference) and b.equals(reference)
+
+
+def test_threads_step_batches_at_once_as_alone():
+    """Two threads stepping batches at once (pooled and per-MjData lanes, a perturbed plant
+    each) give each episode's record of a serial run: no MjData or warning hook shared."""
+    from bench.mc.study import episode_specs
+    from bench.mc.tasks import make_tasks
+
+    specs = episode_specs("rt-equivalent-8ms", ["kelly"], range(8), 3,
+                          ["plant.mass=uniform:0.1"], {"duration": 0.6}) + \
+        episode_specs("rt-motor", ["slotine_li"], range(8), 3,
+                      ["theta0_fraction=abs-uniform:0.5:1.0"], {"duration": 0.3})
+    tasks = make_tasks(specs, 2)
+    serial = sorted(Serial().map_unordered(run_task, tasks), key=lambda x: x[0])
+    sched = Threads(2)
+    try:
+        threaded = sorted(sched.map_unordered(run_task, tasks), key=lambda x: x[0])
+    finally:
+        sched.close()
+    assert threaded == serial
+
+
 def test_dask_local_equals_serial(reference, dask_local, tmp_path):
     assert dask_local.workers == 2
     assert dask_local.dashboard.startswith("http://")
@@ -349,7 +381,12 @@ def test_throughput_arithmetic_and_a_tiny_run():
     assert t.to_dict()["episodes_per_s"]["dask-local ×2"] == pytest.approx(60 / 7.8)
     with pytest.raises(OutOfRangeError):
         Throughput(runs=1, jobs=2, wall_s={"processes ×1": 0.0})
+    assert t.speedup_threads is None and t.dask_warm_overhead_pct is None  # not run
     got = measure_throughput(SC, ["kelly"], episodes=2, overrides={"duration": 0.2},
                              fixed_cost=False)
     assert got.runs == 2 and got.dask_fixed_s is None
-    assert sorted(got.wall_s) == ["dask-local ×2", "processes ×1", "processes ×2"]
+    assert sorted(got.wall_s) == ["dask-local ×2", "dask-local ×2 warm", "processes ×1",
+                                  "processes ×2", "threads ×1", "threads ×2"]
+    assert got.speedup_threads is not None and got.dask_warm_overhead_pct is not None
+    with pytest.raises(OutOfRangeError):
+        measure_throughput(SC, ["kelly"], episodes=2, schedulers=("fibres",))

@@ -15,7 +15,9 @@ the scheduler, the number of workers or the order of completion.
   ``Batch.step``, BLAS and most of numpy; the law's Python takes turns, see
   docs/architecture.md, "Performance");
 - ``dask-local``: a :class:`distributed.LocalCluster` of ``--jobs`` worker processes (one
-  thread each), started for the study and closed after it;
+  thread each), started by the first study of a process that asks for one and kept warm
+  for the next (:func:`warm_cluster`: its workers have imported the project and compiled
+  their models), shut down when the process exits (or by :func:`close_warm`);
 - ``tcp://HOST:PORT``: an existing Dask scheduler (``dask scheduler``; workers started with
   ``dask worker tcp://HOST:PORT`` need only the installed project, see docs/cluster.md).
 
@@ -35,6 +37,7 @@ reading an HTTP reply as a frame length ("MemoryError: 3 EiB").
 
 from __future__ import annotations
 
+import atexit
 import logging
 import socket
 import struct
@@ -188,12 +191,14 @@ class Dask:
     """Tasks on a Dask cluster: a local one of ``jobs`` workers, or an existing scheduler.
 
     Args:
-        address: ``tcp://HOST:PORT`` of a running scheduler; None starts a
+        address: ``tcp://HOST:PORT`` of a running scheduler; None: a
             :class:`distributed.LocalCluster` of ``jobs`` worker processes (one thread each,
-            dashboard on a free port), closed by :meth:`close`.
+            dashboard on a free port), this process's warm one (:func:`warm_cluster`) or,
+            with ``warm=False``, one of its own, closed by :meth:`close`.
         jobs: workers of the local cluster (ignored with ``address``: the cluster has its own).
         retries: times a failed task is resubmitted (≥ 0).
         connect_timeout: seconds to reach the scheduler (> 0).
+        warm: reuse (and leave warm) this process's local cluster of ``jobs`` workers.
 
     Raises:
         ConfigError: the address is malformed or no Dask scheduler answers there within
@@ -202,7 +207,7 @@ class Dask:
     """
 
     def __init__(self, address: str | None = None, jobs: int = 1, *, retries: int = 3,
-                 connect_timeout: float = 10.0) -> None:
+                 connect_timeout: float = 10.0, warm: bool = True) -> None:
         if int(jobs) < 1:
             raise OutOfRangeError("jobs", jobs, ">= 1")
         if int(retries) < 0:
@@ -211,16 +216,19 @@ class Dask:
             raise OutOfRangeError("connect_timeout", connect_timeout, "> 0 s")
         self.address, self.retries = address, int(retries)
         self._cluster: Any = None
+        self._client: Any = None
         if address is not None:  # before importing Dask (seconds on a loaded machine)
             host, port = parse_address(address)
             probe_dask(address, host, port, connect_timeout)  # Dask would retry or hang
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         if address is None:
-            self._cluster = LocalCluster(n_workers=int(jobs), threads_per_worker=1,
-                                         processes=True, dashboard_address="127.0.0.1:0",
-                                         silence_logs=logging.CRITICAL)
-            self._client: Any = Client(self._cluster, set_as_default=False)
+            if warm:
+                self._client = warm_cluster(int(jobs))  # closed at exit, not by close()
+            else:
+                self._cluster = _local_cluster(int(jobs))
+                self._client = Client(self._cluster, set_as_default=False)
+            self._own_client = not warm
             name = "dask-local"
         else:
             try:
@@ -229,6 +237,7 @@ class Dask:
                 reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
                 raise ConfigError(f"cannot reach the Dask scheduler at {address}: {reason} "
                                   f"(timeout {connect_timeout:g} s)") from None
+            self._own_client = True
             name = f"dask {address}"
         self.workers = sum(self._client.nthreads().values())
         self.dashboard = self._dashboard_link()
@@ -292,13 +301,63 @@ class Dask:
                 self._client.cancel(list(pending.values()))
 
     def close(self) -> None:
-        """Disconnect; shut the local cluster down (idempotent)."""
+        """Disconnect; shut a local cluster of its own down; a warm one stays (idempotent)."""
         if self._client is not None:
-            self._client.close()
+            if self._own_client:
+                self._client.close()
             self._client = None
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
+
+
+def _local_cluster(jobs: int) -> Any:
+    """A fresh :class:`distributed.LocalCluster` of ``jobs`` worker processes, one thread each
+    (Dask's workers run BLAS on one thread: ``OPENBLAS_NUM_THREADS=1`` and the like)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                        dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
+
+
+#: this process's warm local clusters: workers -> (cluster, client)
+_WARM: dict[int, tuple[Any, Any]] = {}
+
+
+def warm_cluster(jobs: int) -> Any:
+    """The client of this process's local cluster of ``jobs`` workers, started at the first
+    call and kept for the next ones (the studies of one command: a leaderboard's, a
+    benchmark's) until the process exits: a cluster costs seconds to start, to import the
+    project on its workers and to close (docs/architecture.md, "Performance"). A cluster
+    whose client lost it (closed, a dead scheduler) is replaced."""
+    hit = _WARM.get(jobs)
+    if hit is not None and hit[1].status == "running":
+        return hit[1]
+    if hit is not None:
+        _close_pair(hit)
+    from distributed import Client
+
+    cluster = _local_cluster(jobs)
+    client = Client(cluster, set_as_default=False)
+    if not _WARM:
+        atexit.register(close_warm)
+    _WARM[jobs] = (cluster, client)
+    return client
+
+
+def _close_pair(pair: tuple[Any, Any]) -> None:
+    cluster, client = pair
+    for x in (client, cluster):
+        try:
+            x.close()
+        except Exception:  # a cluster already gone (its loop stopped at exit)
+            pass
+
+
+def close_warm() -> None:
+    """Shut this process's warm local clusters down (at exit; idempotent)."""
+    while _WARM:
+        _close_pair(_WARM.popitem()[1])
 
 
 #: scheduler specs the command line accepts (``tcp://HOST:PORT`` besides these)
