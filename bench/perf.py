@@ -251,18 +251,26 @@ def _batched(repeat: int) -> dict[str, float]:
 
 
 def _throughput() -> Any:
-    """A Monte Carlo study's throughput on 1 and 2 workers, and ``dask-local``'s overhead
-    against ``processes``, measured side by side (:mod:`bench.mc.throughput`)."""
-    from bench.mc.throughput import OVERHEAD_TARGET, SPEEDUP_TARGET, measure_throughput
+    """A Monte Carlo study's throughput on 1 and 2 workers (processes, threads), and
+    ``dask-local``'s overhead against ``processes``, cold and warm, measured side by side
+    (:mod:`bench.mc.throughput`)."""
+    import os
 
+    from bench.mc.throughput import OVERHEAD_TARGET, OVERRIDES, measure_throughput
+
+    load0 = os.getloadavg()
     r = measure_throughput()
-    print(f"\nMonte Carlo throughput ({r.runs} episodes of rt-motor, kelly + slotine_li):")
+    load1 = os.getloadavg()
+    print(f"\nMonte Carlo throughput ({r.runs} runs of rt-motor, kelly + slotine_li, "
+          f"{OVERRIDES['duration']:g}-s episodes at {1e3 * OVERRIDES['control_period']:g} ms; "
+          f"load average {load0[0]:.1f} -> {load1[0]:.1f}):")
     for label, rate in r.rate.items():
-        print(f"  {label:16s} {rate:7.1f} episodes/s   ({r.wall_s[label]:6.1f} s)")
-    print(f"  2 vs 1 worker: {r.speedup:.2f}  (the table's target: >= {SPEEDUP_2:g} with "
-          f"threads; bench.mc.throughput's own for processes: >= {SPEEDUP_TARGET:g})")
-    print(f"  dask-local vs processes: {r.dask_overhead_pct:+.1f} %  (target <= "
-          f"{OVERHEAD_TARGET:g} % at {DASK_RUNS} runs; of it, cluster start + imports + close: "
+        print(f"  {label:20s} {rate:7.1f} episodes/s   ({r.wall_s[label]:6.1f} s)")
+    print(f"  2 vs 1 worker: threads {r.speedup_threads:.2f}, processes {r.speedup:.2f}  "
+          f"(target >= {SPEEDUP_2:g})")
+    print(f"  dask-local vs processes: cold {r.dask_overhead_pct:+.1f} %, warm "
+          f"{r.dask_warm_overhead_pct:+.1f} %  (target <= {OVERHEAD_TARGET:g} % at "
+          f"{DASK_RUNS} runs; a cold cluster that only starts, imports and closes: "
           f"{r.dask_fixed_s:.1f} s)")
     return r
 
@@ -313,6 +321,10 @@ def _scaling() -> dict[int, float]:
     return per
 
 
+def _num(x: float | None, fmt: str) -> str:
+    return "not run" if x is None else fmt.format(x)
+
+
 def _verdict(met: bool | None) -> str:
     return "not measured here" if met is None else ("met" if met else "missed")
 
@@ -342,12 +354,19 @@ def print_targets(single: dict[tuple[str, str, int], float], batched: dict[str, 
          _verdict(m1 <= TARGET_1MS)),
         (f"batched 1 ms, B = {BATCH_SIZE} (ideal; Kalman)", rb, f"<= {BATCHED_TARGET:g}",
          _verdict(max(batched[k] for k in kb) <= BATCHED_TARGET)),
-        ("Monte Carlo, 2 workers vs 1", f"{mc.speedup:.2f} (processes)",
-         f">= {SPEEDUP_2:g} with threads", _verdict(mc.speedup >= SPEEDUP_2) +
-         " on processes (no thread scheduler yet)"),
-        ("dask-local vs processes", f"{mc.dask_overhead_pct:+.1f} %{dask_at}",
+        ("Monte Carlo, 2 threads vs 1 (one process)", _num(mc.speedup_threads, "{:.2f}"),
+         f">= {SPEEDUP_2:g}", _verdict(None if mc.speedup_threads is None
+                                       else mc.speedup_threads >= SPEEDUP_2)),
+        ("Monte Carlo, 2 processes vs 1", f"{mc.speedup:.2f}", f">= {SPEEDUP_2:g}",
+         _verdict(mc.speedup >= SPEEDUP_2)),
+        ("dask-local vs processes, cold cluster", f"{mc.dask_overhead_pct:+.1f} %{dask_at}",
          f"<= {DASK_PCT:g} % at {DASK_RUNS}", _verdict(
              mc.dask_overhead_pct <= DASK_PCT if mc.runs >= DASK_RUNS else None)),
+        ("dask-local vs processes, warm cluster",
+         _num(mc.dask_warm_overhead_pct, "{:+.1f} %") + dask_at,
+         f"<= {DASK_PCT:g} % at {DASK_RUNS}", _verdict(
+             None if mc.dask_warm_overhead_pct is None or mc.runs < DASK_RUNS
+             else mc.dask_warm_overhead_pct <= DASK_PCT)),
         (f"scaling N = {', '.join(map(str, scale))} (cost per episode vs N = {n0})",
          f"{dev:+.1f} %", f"<= {LINEAR_PCT:g} %", _verdict(dev <= LINEAR_PCT)),
         ("make bench, cold results folder", "run make bench (it times itself)",

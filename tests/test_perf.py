@@ -60,11 +60,14 @@ def test_the_table_says_met_missed_or_not_measured(capsys):
     rows = print_targets(single, batched, small, {64: 1.0, 256: 1.05, 1024: 1.11})
     verdicts = [r[3] for r in rows]
     assert verdicts[:3] == ["missed", "met", "met"]  # 1.31 > 1.3: the PUMA misses
-    assert verdicts[3].startswith("met")  # 2.0 >= 1.9
-    assert verdicts[4] == "not measured here"  # 640 runs, not 2560
-    assert verdicts[5] == "missed"  # +11 % > 10 %
-    assert verdicts[6:] == ["not measured here"] * 2
-    big = Throughput(runs=2560, jobs=2, wall_s=wall)
-    assert print_targets(single, batched, big, {64: 1.0, 1024: 1.1})[4][3] == "met"
+    assert verdicts[3] == "not measured here"  # no threads run
+    assert verdicts[4] == "met"  # processes 2.0 >= 1.9
+    assert verdicts[5:7] == ["not measured here"] * 2  # 640 runs, not 2560; no warm run
+    assert verdicts[7] == "missed"  # +11 % > 10 %
+    assert verdicts[8:] == ["not measured here"] * 2
+    big = Throughput(runs=2560, jobs=2, wall_s={**wall, "threads ×1": 10.0, "threads ×2": 5.5,
+                                                 "dask-local ×2 warm": 5.6})
+    rows = print_targets(single, batched, big, {64: 1.0, 1024: 1.1})
+    assert [r[3] for r in rows[3:7]] == ["missed", "met", "met", "missed"]  # 1.82; +5 %; +12 %
     out = capsys.readouterr().out
     assert "<= 1.3" in out and "+5.0 %" in out and "1.20; 1.31" in out and "2.45; 2.40" in out
