@@ -286,6 +286,24 @@ def test_interrupted_study_resumes_missing_only(reference, dask_local, tmp_path)
     assert s["computed"] == 2 * N - k and s["reused"] == k
 
 
+def test_interrupted_study_on_threads_resumes_missing_only(reference, tmp_path):
+    """Ctrl-C on the thread pool: the tasks not started are cancelled, the pool goes on."""
+    sched, out, k = Threads(2), tmp_path / "i", 3
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            _study(out, _Interrupting(sched, k), jobs=2)  # batch 1: a task is one row
+        done = _table(out).to_pylist()
+        assert len(done) == k
+        again = _Interrupting(sched, None)
+        _study(out, again, jobs=2)
+    finally:
+        sched.close()
+    missing = {(i, c) for i in range(N) for c in CTRL} - {(r["episode"], r["controller"])
+                                                            for r in done}
+    assert sorted(again.seen) == sorted(missing)
+    assert _table(out).equals(reference)
+
+
 # --- the [mc] table ------------------------------------------------------------------------
 def _config(tmp_path: Path, text: str) -> str:
     p = tmp_path / "study.toml"
