@@ -400,11 +400,13 @@ def test_throughput_arithmetic_and_a_tiny_run():
     with pytest.raises(OutOfRangeError):
         Throughput(runs=1, jobs=2, wall_s={"processes ×1": 0.0})
     assert t.speedup_threads is None and t.dask_warm_overhead_pct is None  # not run
+    t = Throughput(runs=60, jobs=2, wall_s={"processes ×1": 12.0, "threads ×2": 8.0})
+    assert t.speedup_threads == pytest.approx(1.5)  # over the tasks in this process
     got = measure_throughput(SC, ["kelly"], episodes=2, overrides={"duration": 0.2},
                              fixed_cost=False)
     assert got.runs == 2 and got.dask_fixed_s is None
     assert sorted(got.wall_s) == ["dask-local ×2", "dask-local ×2 warm", "processes ×1",
-                                  "processes ×2", "threads ×1", "threads ×2"]
+                                  "processes ×2", "threads ×2"]
     assert got.speedup_threads is not None and got.dask_warm_overhead_pct is not None
     with pytest.raises(OutOfRangeError):
         measure_throughput(SC, ["kelly"], episodes=2, schedulers=("fibres",))

@@ -92,8 +92,10 @@ class Throughput:
 
     @property
     def speedup_threads(self) -> float | None:
-        """Episodes/s of ``threads`` with ``jobs`` threads over one thread (None: not run)."""
-        return self._ratio("threads ×1", f"threads ×{self.jobs}")
+        """Episodes/s of ``threads`` with ``jobs`` threads over one thread (``threads ×1``, or
+        else ``processes ×1``: the same function in this process; None: not run)."""
+        one = "threads ×1" if "threads ×1" in self.wall_s else "processes ×1"
+        return self._ratio(one, f"threads ×{self.jobs}")
 
     @property
     def dask_overhead_pct(self) -> float:
@@ -165,8 +167,10 @@ def measure_throughput(scenario: str = "rt-motor",
         seed: study seed.
         fixed_cost: measure :func:`dask_fixed_cost` too (last).
         rounds: repetitions of the sequence (≥ 1); each wall time is the median.
-        schedulers: which to run: ``processes`` (×1 and ×``jobs``), ``threads`` (×1 and
-            ×``jobs``), ``dask-local`` (cold), ``dask-local warm``.
+        schedulers: which to run: ``processes`` (×1 and ×``jobs``), ``threads`` (×``jobs``;
+            its one-worker run is ``processes ×1``, the tasks in this process),
+            ``threads ×1`` (one thread of a pool, to check that the pool costs nothing),
+            ``dask-local`` (cold), ``dask-local warm``.
 
     Returns:
         The wall times (:class:`Throughput`).
@@ -183,7 +187,7 @@ def measure_throughput(scenario: str = "rt-motor",
         raise OutOfRangeError("jobs", jobs, ">= 2")
     if int(rounds) < 1:
         raise OutOfRangeError("rounds", rounds, ">= 1")
-    known = ("processes", "threads", "dask-local", "dask-local warm")
+    known = ("processes", "threads", "threads ×1", "dask-local", "dask-local warm")
     if any(s not in known for s in schedulers):
         raise OutOfRangeError("schedulers", list(schedulers), f"some of {', '.join(known)}")
     jobs, controllers = int(jobs), list(controllers)
@@ -194,8 +198,10 @@ def measure_throughput(scenario: str = "rt-motor",
     runs: list[tuple[str, Any]] = []
     if "processes" in schedulers:
         runs += [("processes ×1", Serial), (f"processes ×{jobs}", lambda: Processes(jobs))]
+    if "threads ×1" in schedulers:
+        runs.append(("threads ×1", lambda: Threads(1)))
     if "threads" in schedulers:
-        runs += [("threads ×1", lambda: Threads(1)), (f"threads ×{jobs}", lambda: Threads(jobs))]
+        runs.append((f"threads ×{jobs}", lambda: Threads(jobs)))
     if "dask-local" in schedulers:  # started and closed on the clock
         runs.append((f"dask-local ×{jobs}", lambda: Dask(None, jobs, warm=False)))
     if "dask-local warm" in schedulers:
