@@ -359,9 +359,11 @@ def print_targets(single: dict[tuple[str, str, int], float], batched: dict[str, 
                                        else mc.speedup_threads >= SPEEDUP_2)),
         ("Monte Carlo, 2 processes vs 1", f"{mc.speedup:.2f}", f">= {SPEEDUP_2:g}",
          _verdict(mc.speedup >= SPEEDUP_2)),
-        ("dask-local vs processes, cold cluster", f"{mc.dask_overhead_pct:+.1f} %{dask_at}",
+        ("dask-local vs processes, cold cluster",
+         _num(mc.dask_overhead_pct, "{:+.1f} %") + dask_at,
          f"<= {DASK_PCT:g} % at {DASK_RUNS}", _verdict(
-             mc.dask_overhead_pct <= DASK_PCT if mc.runs >= DASK_RUNS else None)),
+             None if mc.dask_overhead_pct is None or mc.runs < DASK_RUNS
+             else mc.dask_overhead_pct <= DASK_PCT)),
         ("dask-local vs processes, warm cluster",
          _num(mc.dask_warm_overhead_pct, "{:+.1f} %") + dask_at,
          f"<= {DASK_PCT:g} % at {DASK_RUNS}", _verdict(

@@ -402,6 +402,7 @@ def test_throughput_arithmetic_and_a_tiny_run():
     assert t.speedup_threads is None and t.dask_warm_overhead_pct is None  # not run
     t = Throughput(runs=60, jobs=2, wall_s={"processes ×1": 12.0, "threads ×2": 8.0})
     assert t.speedup_threads == pytest.approx(1.5)  # over the tasks in this process
+    assert t.to_dict()["dask_overhead_pct"] is None  # no Dask run: nothing to compare
     got = measure_throughput(SC, ["kelly"], episodes=2, overrides={"duration": 0.2},
                              fixed_cost=False)
     assert got.runs == 2 and got.dask_fixed_s is None

@@ -98,10 +98,11 @@ class Throughput:
         return self._ratio(one, f"threads ×{self.jobs}")
 
     @property
-    def dask_overhead_pct(self) -> float:
-        """Extra wall time of a cold ``dask-local`` over ``processes`` at ``jobs`` workers [%]."""
+    def dask_overhead_pct(self) -> float | None:
+        """Extra wall time of a cold ``dask-local`` over ``processes`` at ``jobs`` workers [%]
+        (None: not run)."""
         r = self._ratio(f"dask-local ×{self.jobs}", f"processes ×{self.jobs}")
-        return 100.0 * (r - 1.0)  # type: ignore[operator]
+        return None if r is None else 100.0 * (r - 1.0)
 
     @property
     def dask_warm_overhead_pct(self) -> float | None:
