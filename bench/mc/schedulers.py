@@ -345,6 +345,11 @@ def warm_cluster(jobs: int) -> Any:
     return client
 
 
+def has_warm_cluster(jobs: int) -> bool:
+    """Whether this process keeps a warm local cluster of ``jobs`` workers."""
+    return jobs in _WARM
+
+
 def _close_pair(pair: tuple[Any, Any]) -> None:
     cluster, client = pair
     for x in (client, cluster):
@@ -354,8 +359,13 @@ def _close_pair(pair: tuple[Any, Any]) -> None:
             pass
 
 
-def close_warm() -> None:
-    """Shut this process's warm local clusters down (at exit; idempotent)."""
+def close_warm(jobs: int | None = None) -> None:
+    """Shut this process's warm local clusters down (None: all, at exit), or the one of
+    ``jobs`` workers (idempotent)."""
+    if jobs is not None:
+        if jobs in _WARM:
+            _close_pair(_WARM.pop(jobs))
+        return
     while _WARM:
         _close_pair(_WARM.popitem()[1])
 

@@ -180,7 +180,15 @@ def measure_throughput(scenario: str = "rt-motor",
         ConfigError: a bad scenario, controller, perturbation or size.
         OutOfRangeError: ``jobs`` < 2, ``rounds`` < 1, an unknown scheduler.
     """
-    from bench.mc.schedulers import Dask, Processes, Serial, Threads, close_warm, warm_cluster
+    from bench.mc.schedulers import (
+        Dask,
+        Processes,
+        Serial,
+        Threads,
+        close_warm,
+        has_warm_cluster,
+        warm_cluster,
+    )
     from bench.mc.study import episode_specs, run_study
     from bench.mc.tasks import run_one
 
@@ -216,6 +224,7 @@ def measure_throughput(scenario: str = "rt-motor",
                       scheduler=sched, overrides=overrides, n_resamples=100)
             return time.perf_counter() - t0
 
+        was_warm = has_warm_cluster(jobs)  # a cluster of the caller's stays
         if "dask-local warm" in schedulers:  # the first study of a command, off the clock
             warm_cluster(jobs)
             sched = Dask(None, jobs)
@@ -234,7 +243,8 @@ def measure_throughput(scenario: str = "rt-motor",
                         sched.close()
                     times.setdefault(label, []).append(time.perf_counter() - t0)
         finally:
-            close_warm()
+            if not was_warm:
+                close_warm(jobs)
     wall = {k: float(np.median(v)) for k, v in times.items()}
     return Throughput(runs=episodes * len(controllers), jobs=jobs, wall_s=wall,
                       dask_fixed_s=dask_fixed_cost(jobs) if fixed_cost else None)
