@@ -161,12 +161,18 @@ def measure(scenario: str, controller: str, overrides: dict[str, Any], repeat: i
             "rtf": cfg["duration"] / th, "replayed": floor.replays_episode()}
 
 
+#: the RT robot's cases keep the 1-ms physics (and, where marked, 1-ms control) they were
+#: measured at and the targets name: the chapter-3 scenarios themselves sample at 0.25 ms
+#: (docs/convergence.md, "Chapter 3: the control sampling")
+_MS1: dict[str, Any] = {"physics_dt": 0.001}
+_RT1: dict[str, Any] = {"control_period": 0.001, "physics_dt": 0.001}
+
 #: the harness episodes: (scenario, controller, overrides)
 CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
-    ("rt-equivalent", "kelly", {"control_period": 0.008}),
-    ("rt-motor", "slotine_li", {"control_period": 0.008}),
-    ("rt-equivalent", "kelly", {}),
-    ("rt-equivalent", "slotine_li", {}),
+    ("rt-equivalent", "kelly", {"control_period": 0.008, **_MS1}),
+    ("rt-motor", "slotine_li", {"control_period": 0.008, **_MS1}),
+    ("rt-equivalent", "kelly", {"control_period": 0.001, **_MS1}),
+    ("rt-equivalent", "slotine_li", {"control_period": 0.001, **_MS1}),
     ("puma-nominal-8ms", "kelly", {}),
     ("puma-nominal-8ms", "slotine_li", {}),
     ("puma-nominal", "kelly", {}),
@@ -212,11 +218,11 @@ def perf_command(args: Any) -> int:
 #: ``MjData``, the thread pool) then weighs three times more against the floor, a reading that
 #: only makes the ratio worse
 BATCH_CASES: tuple[tuple[str, str, str, dict[str, Any]], ...] = (
-    ("rt-equivalent / kelly", "rt-equivalent", "kelly", {"duration": 1.0}),
-    ("rt-equivalent / slotine_li", "rt-equivalent", "slotine_li", {"duration": 1.0}),
+    ("rt-equivalent / kelly", "rt-equivalent", "kelly", {"duration": 1.0, **_RT1}),
+    ("rt-equivalent / slotine_li", "rt-equivalent", "slotine_li", {"duration": 1.0, **_RT1}),
     ("rt-equivalent + Kalman / kelly", "rt-equivalent", "kelly",
      {"observer": "kalman", "kalman.gain": "dare", "encoder.counts": 2000, "input_delay": 1,
-      "duration": 1.0}),
+      "duration": 1.0, **_RT1}),
 )
 #: the batch size and thread counts measured (``None``: the ``MjData`` loop of before)
 BATCH_SIZE, BATCH_THREADS = 32, (None, 1, 2)
@@ -278,7 +284,7 @@ def _throughput() -> Any:
 #: the study sizes of the scaling line, and its episodes (rt-motor / kelly, 0.25 s at 1 ms,
 #: θ̂(0) drawn per episode as a study draws it), stepped in batches of :data:`BATCH_SIZE`
 SCALING_N = (64, 256, 1024)
-SCALING_CASE = ("rt-motor", "kelly", {"duration": 0.25})
+SCALING_CASE = ("rt-motor", "kelly", {"duration": 0.25, **_RT1})
 
 
 def measure_scaling(ns: tuple[int, ...] = SCALING_N, repeat: int = 2,

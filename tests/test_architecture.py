@@ -43,7 +43,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("benchcore",),
     ("dynamics",),
     ("controllers",),
-    ("bench.errors", "bench.paths", "bench.resources", "bench.progress"),
+    ("bench.errors", "bench.paths", "bench.resources", "bench.progress", "bench.blas"),
     ("bench.sim",),
     ("bench.robots",),
     ("bench.experiments",),

@@ -14,6 +14,7 @@ import argparse
 import os
 import sys
 
+from bench.blas import one_blas_thread
 from bench.cli import streams
 from bench.cli.commands import COMMANDS
 from bench.cli.parser import build_parser, one_line, program_name
@@ -62,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.flush()
 
     streams.prepare()
+    one_blas_thread()  # the workers forked later inherit it (bench/blas.py)
     try:
         if not (sys.argv[1:] if argv is None else argv):
             build_parser(prog).print_help(sys.stdout)

@@ -144,7 +144,7 @@ def dask_fixed_cost(jobs: int) -> float:
 
 #: the study of ``make perf``: 1280 episodes × 2 controllers = 2560 runs of 1.2-s episodes at
 #: 8 ms (the size of the Dask target, :data:`bench.perf.DASK_RUNS`)
-EPISODES, OVERRIDES = 1280, {"duration": 1.2, "control_period": 0.008}
+EPISODES, OVERRIDES = 1280, {"duration": 1.2, "control_period": 0.008, "physics_dt": 0.001}
 
 
 def measure_throughput(scenario: str = "rt-motor",

@@ -21,6 +21,7 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
+from bench.blas import one_blas_thread
 from bench.pipeline.execute import batch_key, execute_batch, stamp
 from bench.pipeline.folder import remove_temporaries, runs_folder
 from bench.pipeline.jobs import check_jobs
@@ -62,6 +63,7 @@ def _worker_init(lock: FolderLock | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if lock is not None:
         lock.forget_inherited()
+    one_blas_thread()  # a spawned worker too (bench/blas.py)
 
 
 def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Any]) -> None:
