@@ -26,7 +26,8 @@ def test_substeps_rejects_non_multiples(ts, dt):
         substeps(ts, dt)
 
 
-@pytest.mark.parametrize("over", [{"control_period": 0.0015},
+# (rt-equivalent samples at 0.25 ms with a 0.25-ms physics step: 1.5 ms would be 6 steps of it)
+@pytest.mark.parametrize("over", [{"control_period": 0.0015, "physics_dt": 0.001},
                                   {"control_period": 0.008, "physics_dt": 0.003}])
 def test_run_episode_raises_timing_error(over):
     """Through the harness: a configuration error raises (it is not a divergence)."""
