@@ -22,6 +22,7 @@ from bench.errors import ResultsError
 from bench.pipeline.folder import ROBUSTNESS
 from bench.pipeline.lock import FolderLock
 from bench.pipeline.pool import _abandon, _worker_init
+from bench.pipeline.workers import Workers
 from bench.progress import note, progress
 from bench.results.cache import read_run
 from benchcore.jsonio import write_json
@@ -65,8 +66,8 @@ def study_rows(folder: Path, studies: dict[str, Any],
 
 def _figures(folder: Path, rows: list[dict[str, Any]], all_rows: list[dict[str, Any]],
              robustness: dict[str, Any] | None, quiet: bool, jobs: int,
-             lock: FolderLock | None, meanwhile: Callable[[], Any]
-             ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], Any]:
+             lock: FolderLock | None, meanwhile: Callable[[], Any],
+             workers: Workers | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]], Any]:
     """The report's figures (of ``all_rows``), the sensitivity figures (of ``rows``) and the
     robustness figures; returns ``(figures, robustness figures, meanwhile())``.
 
@@ -75,7 +76,8 @@ def _figures(folder: Path, rows: list[dict[str, Any]], all_rows: list[dict[str, 
     cut into contiguous parts (neighbours share runs: each part loads a run once) about four
     per worker, the sensitivity and robustness figures a task each, while this process runs
     ``meanwhile`` (the claims); the files are those of one process. Ctrl-C terminates the
-    workers (every file is written atomically).
+    workers (every file is written atomically). ``workers``: the suite run's shared pool
+    (:class:`~bench.pipeline.workers.Workers`) instead of a pool of its own.
     """
     from bench.reporting.figures import draw_figures, figure_specs, make_figures
     from bench.reporting.mc_robustness_figures import robustness_figures
@@ -93,7 +95,9 @@ def _figures(folder: Path, rows: list[dict[str, Any]], all_rows: list[dict[str, 
     k = max(1, min(len(specs), 4 * jobs))
     cuts = [len(specs) * i // k for i in range(k + 1)]
     parts = [specs[a:b] for a, b in itertools.pairwise(cuts)]
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init, initargs=(lock,))
+    own = workers is None
+    pool: Any = (ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init,
+                                     initargs=(lock,)) if workers is None else workers)
     futs: dict[Future, int] = {}
     try:
         futs = {pool.submit(draw_figures, folder, part): len(part) for part in parts}
@@ -108,16 +112,18 @@ def _figures(folder: Path, rows: list[dict[str, Any]], all_rows: list[dict[str, 
         figs = [fig for f in futs if futs[f] for fig in f.result()] + f_sens.result()
         rfigs = f_rob.result() if f_rob is not None else []
     except BaseException:
-        _abandon(pool, futs)
-        raise
-    pool.shutdown()
+        if own:
+            _abandon(pool, futs)
+        raise  # the shared pool: its owner, the suite run, abandons it
+    if own:
+        pool.shutdown()
     return figs, rfigs, side
 
 
 def write_outputs(folder: Path, rows: list[dict[str, Any]], studies: dict[str, Any],
                   quiet: bool = False, robustness: dict[str, Any] | None = None, *,
-                  jobs: int = 1, lock: FolderLock | None = None
-                  ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+                  jobs: int = 1, lock: FolderLock | None = None,
+                  workers: Workers | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """From finished runs and studies: ``studies.json`` (with the T3-T4 table), the figures,
     ``claims.json``, ``report.md`` and ``report.html`` (with the robustness study's column,
     paragraph and figures when ``robustness``, its summary, is given). Returns
@@ -127,6 +133,7 @@ def write_outputs(folder: Path, rows: list[dict[str, Any]], studies: dict[str, A
         jobs: worker processes drawing the figures (:func:`_figures`; 1: this process).
         lock: the folder's lock, held by the caller (the workers close their inherited
             descriptor of it).
+        workers: the suite run's shared pool, to draw the figures on.
     """
     from bench.evaluation.claims import evaluate_claims
     from bench.reporting.report import write_report
@@ -142,7 +149,7 @@ def write_outputs(folder: Path, rows: list[dict[str, Any]], studies: dict[str, A
         return claims
 
     figs, rfigs, claims = _figures(folder, rows, rows + study_rows(folder, studies, rows),
-                                   robustness, quiet, jobs, lock, claims_json)
+                                   robustness, quiet, jobs, lock, claims_json, workers)
     with _phase("report.md, report.html", quiet):
         write_report(folder, rows, claims, figs, studies, robustness=robustness,
                      robustness_figs=rfigs)

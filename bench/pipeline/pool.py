@@ -16,8 +16,8 @@ import contextlib
 import itertools
 import math
 import signal
-from collections.abc import Iterable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, as_completed, wait
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +25,7 @@ from bench.pipeline.execute import batch_key, execute_batch, stamp
 from bench.pipeline.folder import remove_temporaries, runs_folder
 from bench.pipeline.jobs import check_jobs
 from bench.pipeline.lock import FolderLock
+from bench.pipeline.workers import Workers
 from bench.progress import note, progress
 from bench.studies.registry import Job, Runner
 
@@ -115,7 +116,7 @@ def tasks(jobs: Sequence[Job], batch: int = 1, n_jobs: int = 1) -> list[list[Job
 
 def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1, quiet: bool = False, *,
              lock: FolderLock | None = None, tally: Tally | None = None,
-             batch: int = 1) -> list[dict]:
+             batch: int = 1, workers: Workers | None = None) -> list[dict]:
     """Run jobs (cached, in ``n_jobs`` processes) with a progress bar; rows in job order.
 
     A damaged cached run is reported in one line on stderr and recomputed; runs whose metrics
@@ -135,6 +136,10 @@ def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1, quiet: bool = Fals
             the batched loop (:func:`tasks`, :func:`~bench.pipeline.execute.execute_batch`;
             the same stored runs and rows as 1, faster; Ctrl-C loses the batches in
             progress). 1: one run at a time, in job order.
+        workers: a suite run's shared pool (:class:`~bench.pipeline.workers.Workers`, of
+            ``n_jobs`` processes) to run on instead of a pool of this call's own; other
+            threads may run jobs on it at the same time (a run one of them is computing is
+            waited for, then taken from the cache).
 
     Raises:
         OutOfRangeError: ``n_jobs`` < 1.
@@ -146,11 +151,11 @@ def run_jobs(jobs: Sequence[Job], out: Path, n_jobs: int = 1, quiet: bool = Fals
         if lock is None:
             lock = stack.enter_context(FolderLock(out))
             remove_temporaries(out)
-        return _run(jobs, out, n_jobs, quiet, lock, tally, batch)
+        return _run(jobs, out, n_jobs, quiet, lock, tally, batch, workers)
 
 
 def _run(jobs: Sequence[Job], out: Path, n_jobs: int, quiet: bool, lock: FolderLock,
-         tally: Tally | None, batch: int = 1) -> list[dict]:
+         tally: Tally | None, batch: int = 1, workers: Workers | None = None) -> list[dict]:
     """:func:`run_jobs`, the lock held."""
     runs_folder(out)
     st = stamp()
@@ -177,7 +182,7 @@ def _run(jobs: Sequence[Job], out: Path, n_jobs: int, quiet: bool, lock: FolderL
             for task in todo:
                 for j, row in zip(task, execute_batch(task, str(out), st), strict=True):
                     take(j, row)
-        else:
+        elif workers is None:
             pool = ProcessPoolExecutor(max_workers=n_jobs, initializer=_worker_init,
                                        initargs=(lock,))
             futs: dict[Future, list[Job]] = {}
@@ -190,12 +195,46 @@ def _run(jobs: Sequence[Job], out: Path, n_jobs: int, quiet: bool, lock: FolderL
                 _abandon(pool, futs)
                 raise
             pool.shutdown()
+        else:
+            _on_shared(workers, todo, str(out), st, take)
     finally:
         bar.close()
         if remetered:
             note(f"{out / 'runs'}: metrics of {remetered} run(s) recomputed from their "
                  "stored time series (metrics code changed; nothing simulated)")
     return [rows[j.run_id] for j in jobs]
+
+
+def _on_shared(workers: Workers, todo: list[list[Job]], out: str, st: dict[str, Any],
+               take: Callable[[Job, dict[str, Any]], None]) -> None:
+    """The tasks ``todo`` on the shared pool, each handed to ``take`` as it finishes; a task
+    with a run another thread's task computes now waits for that one (and then finds it in
+    the cache). Interruptible: waits in steps of half a second."""
+    futs: dict[Future, list[Job]] = {}
+    blocked: list[tuple[list[Job], list[Future]]] = []
+    waiting = list(todo)
+    try:
+        while waiting or futs or blocked:
+            for task in waiting:
+                f, busy = workers.submit_runs([j.run_id for j in task], execute_batch, task,
+                                              out, st)
+                if f is None:
+                    blocked.append((task, busy))
+                else:
+                    futs[f] = task
+            waiting = [t for t, busy in blocked if all(b.done() for b in busy)]
+            blocked = [(t, busy) for t, busy in blocked if not all(b.done() for b in busy)]
+            if waiting:
+                continue
+            watch = set(futs) | {b for _, busy in blocked for b in busy}
+            done, _ = wait(watch, timeout=0.5, return_when=FIRST_COMPLETED)
+            for f in done & set(futs):
+                for j, row in zip(futs.pop(f), f.result(), strict=True):
+                    take(j, row)
+    except BaseException:
+        for f in futs:
+            f.cancel()
+        raise
 
 
 def job_runner(out: Path, n_jobs: int = 1, quiet: bool = False, *,

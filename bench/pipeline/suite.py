@@ -18,8 +18,12 @@ line at the start and end of the claims and the report.
 
 from __future__ import annotations
 
+import contextlib
+import queue
 import sys
-from collections.abc import Sequence
+import threading
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +34,7 @@ from bench.pipeline.jobs import all_jobs, check_jobs
 from bench.pipeline.lock import FolderLock
 from bench.pipeline.outputs import write_outputs
 from bench.pipeline.pool import Tally, run_jobs
+from bench.pipeline.workers import Workers
 from bench.progress import progress
 from bench.results.key import versions
 from bench.results.tables import write_metrics, write_versions
@@ -44,11 +49,20 @@ BATCH = 16
 
 def run_all_studies(folder: Path, n_jobs: int = 1, quiet: bool = False,
                     only: list[str] | None = None, *, lock: FolderLock | None = None,
-                    tally: Tally | None = None) -> dict[str, Any]:
+                    tally: Tally | None = None, workers: Workers | None = None,
+                    also: Callable[[], Any] | None = None) -> tuple[dict[str, Any], Any]:
     """Run the registered studies of the chapters ``only`` (all when empty), as
     :func:`bench.studies.registry.run_studies` does, with one progress bar over all their
     runs (a study decides its runs as it goes, so the bar counts them, and names the study
-    and how many are done) instead of a bar per batch of runs.
+    and how many are done) instead of a bar per batch of runs; and ``also()`` (the
+    robustness study) after them, or beside them.
+
+    With ``workers`` (the suite's shared pool) the studies run side by side, each in a thread
+    of this process giving its runs to the shared pool (:func:`_side_by_side`): a study is a
+    function of its own runs, so the studies do not wait for each other, and the workers
+    never wait for one study's next call while others have runs to make. A run two studies
+    ask for is computed once (:meth:`~bench.pipeline.workers.Workers.submit_runs`). The
+    results are those of one study after the other (in registry order).
 
     Args:
         folder: the results folder.
@@ -58,20 +72,83 @@ def run_all_studies(folder: Path, n_jobs: int = 1, quiet: bool = False,
         lock: the folder's lock, when the caller holds it (see
             :func:`~bench.pipeline.pool.run_jobs`).
         tally: counts the studies' finished runs.
+        workers: the suite's shared pool (None: a pool per call of the runner, or this
+            process for one job).
+        also: run after the studies (one at a time) or beside them (``workers``).
+
+    Returns:
+        The studies' results by name (registry order) and what ``also()`` returned (None
+        without it).
     """
     todo = [(name, st) for name, st in STUDIES.items() if not only or st.chapter in only]
     out: dict[str, Any] = {}
     with progress(None, "studies", unit="run", quiet=quiet) as bar:
         def runner(jobs: Sequence[Job], /) -> list[dict[str, Any]]:
             rows = run_jobs(jobs, folder, n_jobs, quiet=True, lock=lock, tally=tally,
-                            batch=BATCH)
+                            batch=BATCH, workers=workers)
             bar.update(len(jobs))
             return rows
 
-        for i, (name, st) in enumerate(todo):
-            bar.set_description_str(f"studies {i}/{len(todo)} ({name})", refresh=False)
-            out[name] = st.fn(folder, runner)
-        bar.set_description_str(f"studies {len(todo)}/{len(todo)}", refresh=False)
+        if workers is None:
+            for i, (name, st) in enumerate(todo):
+                bar.set_description_str(f"studies {i}/{len(todo)} ({name})", refresh=False)
+                out[name] = st.fn(folder, runner)
+            bar.set_description_str(f"studies {len(todo)}/{len(todo)}", refresh=False)
+            return out, (also() if also is not None else None)
+        calls: dict[str, Callable[[], Any]] = {
+            name: (lambda st=st: st.fn(folder, runner)) for name, st in todo}
+        if also is not None:
+            calls[_ALSO] = also
+
+        def finished(n: int) -> None:
+            bar.set_description_str(f"studies {n}/{len(calls)}", refresh=False)
+
+        res = _side_by_side(calls, workers, finished)
+    return {name: res[name] for name, _ in todo}, res.get(_ALSO)
+
+
+#: the key of ``also`` among the calls of :func:`_side_by_side`
+_ALSO = "\0also"
+
+
+def _side_by_side(calls: dict[str, Callable[[], Any]], workers: Workers,
+                  finished: Callable[[int], None]) -> dict[str, Any]:
+    """``calls`` each in a thread of this process (daemon: Ctrl-C never waits for one), their
+    results by key; ``finished(n)`` after each. This thread waits in steps of half a second,
+    so Ctrl-C stops it at once. The first call to fail stops the workers (the other calls
+    then fail at their next run) and its error is raised; KeyboardInterrupt propagates (the
+    caller abandons the workers)."""
+    done: queue.Queue[tuple[str, Any, BaseException | None]] = queue.Queue()
+
+    def call(key: str, fn: Callable[[], Any]) -> None:
+        try:
+            done.put((key, fn(), None))
+        except BaseException as exc:  # reported by the waiting thread, not by threading
+            done.put((key, None, exc))
+
+    for key, fn in calls.items():
+        threading.Thread(target=call, args=(key, fn), name=f"study {key}", daemon=True).start()
+    out: dict[str, Any] = {}
+    try:
+        while len(out) < len(calls):
+            try:
+                key, res, exc = done.get(timeout=0.5)
+            except queue.Empty:
+                continue
+            if exc is not None:
+                raise exc
+            out[key] = res
+            finished(len(out))
+    except BaseException:
+        # stopped: the other calls fail at their next run; a few seconds for them to end,
+        # so that the robustness study's checkpoint of its finished episodes is written
+        workers.abandon()
+        left, end = len(calls) - len(out) - 1, time.monotonic() + 5.0
+        while left > 0 and time.monotonic() < end:
+            with contextlib.suppress(queue.Empty):
+                done.get(timeout=max(end - time.monotonic(), 0.01))
+                left -= 1
+        raise
     return out
 
 
@@ -139,26 +216,44 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
         remove_temporaries(folder)
         tally = Tally()
         phase = "runs"
+        # one warm pool for every phase (bench.pipeline.workers); one job: this process
+        workers = Workers(jobs, lock) if jobs > 1 else None
         try:
             clear_summaries(folder)
-            rows = run_jobs(js, folder, jobs, quiet, lock=lock, tally=tally, batch=BATCH)
+            rows = run_jobs(js, folder, jobs, quiet, lock=lock, tally=tally, batch=BATCH,
+                            workers=workers)
             phase = "studies"
             n_cached = sum(r.pop("cached", False) for r in rows)
-            studies = ({} if scenarios or controllers else
-                       run_all_studies(folder, jobs, quiet, only, lock=lock, tally=tally))
-            phase = "robustness"
-            robustness = ({} if scenarios or controllers else
-                          run_robustness(folder / ROBUSTNESS, plan, jobs=jobs, quiet=quiet,
-                                         chapters=only))
+
+            def robust() -> dict[str, Any]:
+                nonlocal phase
+                phase = "robustness"
+                return run_robustness(folder / ROBUSTNESS, plan, jobs=jobs, quiet=quiet,
+                                      chapters=only, scheduler=workers and workers.scheduler())
+
+            if scenarios or controllers:
+                studies, robustness = {}, {}
+            else:
+                studies, robustness = run_all_studies(folder, jobs, quiet, only, lock=lock,
+                                                      tally=tally, workers=workers,
+                                                      also=robust)
             phase = "outputs"
             write_metrics(folder, rows)
             write_versions(folder, rows)
             claims, figs = write_outputs(folder, rows, studies, quiet, robustness,
-                                          jobs=jobs, lock=lock)
+                                          jobs=jobs, lock=lock, workers=workers)
         except KeyboardInterrupt:
+            if workers is not None:
+                workers.abandon()
             sys.stderr.write(_interrupted(folder, ids, tally, phase))
             sys.stderr.flush()
             return INTERRUPTED
+        except BaseException:
+            if workers is not None:
+                workers.abandon()
+            raise
+        if workers is not None:
+            workers.close()
     print(format_summary(rows, claims, folder, cached=n_cached, figures=len(figs),
                          robustness=robustness, versions=versions(), quiet=quiet))
     return 0
