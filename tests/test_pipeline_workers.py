@@ -11,6 +11,9 @@
 
 from __future__ import annotations
 
+import os
+import re
+import signal
 import threading
 import time
 from concurrent.futures import CancelledError
@@ -147,3 +150,36 @@ def test_a_failing_study_stops_the_others(tmp_path, monkeypatch):
         suite.run_all_studies(tmp_path, 2, True, lock=lock, workers=w)
     with pytest.raises(CancelledError):
         w.submit(abs, 1)
+
+
+def test_ctrl_c_while_studies_run_side_by_side(tmp_path, monkeypatch, capsys):
+    """Ctrl-C (in the main thread, as the signal arrives) while a study and the robustness
+    study run in their threads: status 130 at once, the one line, the lock released."""
+    import bench.mc.claims.study
+
+    def study_fn(folder, runner):
+        runner(JOBS[1:2])
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C: handled in the main thread
+        end = time.monotonic() + 30
+        while time.monotonic() < end:  # runs again: refused once the workers are stopped
+            runner(JOBS[2:3])
+            time.sleep(0.05)
+        return {}
+
+    def robustness(*args, **kwargs):
+        time.sleep(30)
+        return {}
+
+    monkeypatch.setattr(suite, "all_jobs", lambda *a, **k: JOBS[:1])
+    monkeypatch.setattr(suite, "STUDIES", {"s": Study("s", "3", study_fn)})
+    monkeypatch.setattr(bench.mc.claims.study, "run_robustness", robustness)
+    out = tmp_path / "out"
+    t0 = time.monotonic()
+    assert suite.run_suite(str(out), 2, True) == suite.INTERRUPTED
+    assert time.monotonic() - t0 < 25
+    err = capsys.readouterr().err
+    assert re.match(r"interrupted: all 1 runs and [12] study runs are stored in "
+                    + re.escape(f"{out}/runs"), err), err
+    assert err.count("\n") == 1 and "rerun the same command to resume" in err, err
+    with FolderLock(out):
+        pass
