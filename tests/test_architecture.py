@@ -16,7 +16,7 @@ wherever it stands (module level or inside a function). The layers, lowest first
 ``bench.results`` and ``bench.pipeline`` the modules are layered too:
 
     bench.results:   npz, key, rows  <  cache, tables, tidy
-    bench.pipeline:  jobs, lock, folder  <  execute  <  pool, outputs  <  suite
+    bench.pipeline:  jobs, lock, folder  <  execute, workers  <  pool, outputs  <  suite
 
 A module may import only from its own layer or a lower one; the graph has no cycle;
 ``benchcore`` (plain numpy), ``dynamics`` (+ Pinocchio) and ``controllers`` import neither
@@ -57,7 +57,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("bench.reporting",),
     ("bench.leaderboard",),
     ("bench.pipeline", "bench.pipeline.jobs", "bench.pipeline.lock", "bench.pipeline.folder"),
-    ("bench.pipeline.execute",),
+    ("bench.pipeline.execute", "bench.pipeline.workers"),
     ("bench.pipeline.pool", "bench.pipeline.outputs"),
     ("bench.pipeline.suite",),
     ("bench.perf",),

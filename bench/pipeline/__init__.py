@@ -22,7 +22,8 @@ The modules, one job each:
 - :mod:`bench.pipeline.lock`: the lock of a results folder;
 - :mod:`bench.pipeline.folder`: the housekeeping its holder does (temporaries, summaries);
 - :mod:`bench.pipeline.execute`: one job, reused from the cache or simulated and stored;
-- :mod:`bench.pipeline.pool`: running jobs, serially or in worker processes;
+- :mod:`bench.pipeline.workers`: the one warm pool of worker processes a suite run shares;
+- :mod:`bench.pipeline.pool`: running jobs, serially, in worker processes or on that pool;
 - :mod:`bench.pipeline.outputs`: studies, figures, claims and report from finished runs;
 - :mod:`bench.pipeline.suite`: the suite run, :func:`~bench.pipeline.suite.run_suite`.
 """

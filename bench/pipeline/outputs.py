@@ -21,8 +21,7 @@ from typing import Any
 from bench.errors import ResultsError
 from bench.pipeline.folder import ROBUSTNESS
 from bench.pipeline.lock import FolderLock
-from bench.pipeline.pool import _abandon, _worker_init
-from bench.pipeline.workers import Workers
+from bench.pipeline.workers import Workers, _abandon, _worker_init
 from bench.progress import note, progress
 from bench.results.cache import read_run
 from benchcore.jsonio import write_json

@@ -15,7 +15,6 @@ from __future__ import annotations
 import contextlib
 import itertools
 import math
-import signal
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, as_completed, wait
 from pathlib import Path
@@ -25,7 +24,7 @@ from bench.pipeline.execute import batch_key, execute_batch, stamp
 from bench.pipeline.folder import remove_temporaries, runs_folder
 from bench.pipeline.jobs import check_jobs
 from bench.pipeline.lock import FolderLock
-from bench.pipeline.workers import Workers
+from bench.pipeline.workers import Workers, _abandon, _worker_init
 from bench.progress import note, progress
 from bench.studies.registry import Job, Runner
 
@@ -55,39 +54,6 @@ class Tally:
     def others(self, ids: Iterable[str]) -> int:
         """How many finished runs are not among ``ids`` (the studies' own runs)."""
         return len(self.ids - set(ids))
-
-
-def _worker_init(lock: FolderLock | None) -> None:
-    """In a pool worker: Ctrl-C is the parent's business (it terminates the workers), and
-    the lock file descriptor inherited by fork is closed (the lock stays the parent's)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if lock is not None:
-        lock.forget_inherited()
-
-
-def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Any]) -> None:
-    """Stop a pool at once: cancel what has not started, terminate the workers (a run in
-    progress is lost; its files are written atomically, so nothing half-written remains
-    but a temporary file, removed at the next start)."""
-    for f in futs:
-        f.cancel()
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    thread = getattr(pool, "_executor_manager_thread", None)  # shutdown forgets it
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.terminate()
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.join(timeout=5)
-    # the pool's manager thread closes its wake-up pipe when it ends; Python's exit hook
-    # (concurrent.futures.process._python_exit, 3.11) writes to that pipe without the
-    # pool's lock, so an exit while the thread is still closing it printed "OSError: Bad
-    # file descriptor" with a traceback after the "interrupted" line (1 exit in ~10 under
-    # load). Once the thread has ended, the hook skips the closed pipe.
-    if thread is not None:
-        with contextlib.suppress(Exception):
-            thread.join(timeout=5)
 
 
 def tasks(jobs: Sequence[Job], batch: int = 1, n_jobs: int = 1) -> list[list[Job]]:

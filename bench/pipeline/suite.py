@@ -7,7 +7,10 @@ temporary files a killed writer left and the summaries of the previous run
 (:func:`~bench.pipeline.jobs.all_jobs`, :func:`~bench.pipeline.pool.run_jobs`), the studies
 (:func:`run_all_studies`, which give their runs to the same runner), the robustness study of
 the claims, and writes the summaries, figures, claims and report
-(:func:`~bench.pipeline.outputs.write_outputs`) from the verified runs. The suite run owns
+(:func:`~bench.pipeline.outputs.write_outputs`) from the verified runs. With ``--jobs`` > 1
+every phase runs on one warm pool (:class:`~bench.pipeline.workers.Workers`), and the studies
+and the robustness study run side by side, so that the workers do not wait for one study's
+next call (docs/architecture.md, "Where `make bench` spends its time"). The suite run owns
 the :class:`~bench.pipeline.pool.Tally` of the runs it finished: Ctrl-C stops at once and says
 how many runs are stored; the same command resumes.
 

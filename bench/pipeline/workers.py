@@ -30,12 +30,47 @@ from __future__ import annotations
 import contextlib
 import heapq
 import itertools
+import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import CancelledError, Future, ProcessPoolExecutor, wait
 from typing import Any
 
 from bench.pipeline.lock import FolderLock
+
+
+def _worker_init(lock: FolderLock | None) -> None:
+    """In a pool worker: Ctrl-C is the parent's business (it terminates the workers), and
+    the lock file descriptor inherited by fork is closed (the lock stays the parent's)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if lock is not None:
+        lock.forget_inherited()
+
+
+def _abandon(pool: ProcessPoolExecutor, futs: dict[Future, Any]) -> None:
+    """Stop a pool at once: cancel what has not started, terminate the workers (a run in
+    progress is lost; its files are written atomically, so nothing half-written remains
+    but a temporary file, removed at the next start)."""
+    for f in futs:
+        f.cancel()
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    thread = getattr(pool, "_executor_manager_thread", None)  # shutdown forgets it
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(timeout=5)
+    # the pool's manager thread closes its wake-up pipe when it ends; Python's exit hook
+    # (concurrent.futures.process._python_exit, 3.11) writes to that pipe without the
+    # pool's lock, so an exit while the thread is still closing it printed "OSError: Bad
+    # file descriptor" with a traceback after the "interrupted" line (1 exit in ~10 under
+    # load). Once the thread has ended, the hook skips the closed pipe.
+    if thread is not None:
+        with contextlib.suppress(Exception):
+            thread.join(timeout=5)
+
 
 #: priority of the studies' tasks and of the benchmark's own jobs
 STUDY = 0
@@ -50,7 +85,7 @@ class Workers:
     Args:
         n_jobs: worker processes (>= 2; one job runs in the calling process, without this).
         lock: the results folder's lock, held by the caller (the workers close their inherited
-            descriptor of it, :func:`bench.pipeline.pool._worker_init`).
+            descriptor of it, :func:`_worker_init`).
 
     Attributes:
         n_jobs: worker processes.
@@ -93,8 +128,6 @@ class Workers:
             if not fut.set_running_or_notify_cancel():
                 continue
             if self._pool is None:
-                from bench.pipeline.pool import _worker_init
-
                 self._pool = ProcessPoolExecutor(max_workers=self.n_jobs,
                                                  initializer=_worker_init,
                                                  initargs=(self._lock_file,))
@@ -154,8 +187,6 @@ class Workers:
     def abandon(self) -> None:
         """Stop at once: cancel what has not started, terminate the workers (a task in
         progress is lost; its files are written atomically), fail every waiting future."""
-        from bench.pipeline.pool import _abandon
-
         with self._cv:
             self._stopped = True
             queued = [q[2] for q in self._queue]
