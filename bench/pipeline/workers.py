@@ -131,7 +131,11 @@ class Workers:
                 self._pool = ProcessPoolExecutor(max_workers=self.n_jobs,
                                                  initializer=_worker_init,
                                                  initargs=(self._lock_file,))
-            inner = self._pool.submit(fn, *args)
+            try:
+                inner = self._pool.submit(fn, *args)
+            except Exception as exc:  # a broken pool (a worker killed): the caller's error
+                fut.set_exception(exc)
+                continue
             self._running[inner] = fut
             inner.add_done_callback(self._done)
 
