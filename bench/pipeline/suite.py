@@ -22,6 +22,7 @@ line at the start and end of the claims and the report.
 from __future__ import annotations
 
 import contextlib
+import functools
 import queue
 import sys
 import threading
@@ -99,7 +100,7 @@ def run_all_studies(folder: Path, n_jobs: int = 1, quiet: bool = False,
             bar.set_description_str(f"studies {len(todo)}/{len(todo)}", refresh=False)
             return out, (also() if also is not None else None)
         calls: dict[str, Callable[[], Any]] = {
-            name: (lambda st=st: st.fn(folder, runner)) for name, st in todo}
+            name: functools.partial(st.fn, folder, runner) for name, st in todo}
         if also is not None:
             calls[_ALSO] = also
 
@@ -232,8 +233,11 @@ def run_suite(out: str = "results", jobs: int = 1, quiet: bool = False,
                 nonlocal phase
                 phase = "robustness"
                 return run_robustness(folder / ROBUSTNESS, plan, jobs=jobs, quiet=quiet,
-                                      chapters=only, scheduler=workers and workers.scheduler())
+                                      chapters=only,
+                                      scheduler=None if workers is None else workers.scheduler())
 
+            studies: dict[str, Any]
+            robustness: dict[str, Any]
             if scenarios or controllers:
                 studies, robustness = {}, {}
             else:
