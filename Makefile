@@ -35,9 +35,9 @@ lock:
 bench: $(STAMP)
 	$(BIN)/python -m bench suite --jobs $(JOBS) --out $(OUT)
 	@# the whole leaderboard (every robot and condition) at make bench size, both gain policies,
-	@# its chapter into the report (N, budget and 1.5-s episodes keep it under a fifth of
-	@# make bench: docs/leaderboard.md)
-	$(BIN)/python -m bench leaderboard --episodes 2 --tune-trials 4 --duration 1.5 --jobs $(JOBS) --out $(OUT)/leaderboard --report $(OUT) --quiet
+	@# its chapter into the report (N = 2, 4 tuning trials and 2-s episodes keep it under a
+	@# fifth of make bench: 16 %, docs/leaderboard.md)
+	$(BIN)/python -m bench leaderboard --episodes 2 --tune-trials 4 --duration 2 --jobs $(JOBS) --out $(OUT)/leaderboard --report $(OUT) --quiet
 
 # the whole benchmark with the claims' robustness study at full size (N = 200 perturbed
 # episodes per run; the finished episodes of `make bench` are reused)
