@@ -60,7 +60,7 @@ def test_the_friction_plants_have_a_fixed_time_constant(scenario, tendons):
     """The XY table's and the RT robot's plants load their friction with the scene's time
     constant, whatever the step."""
     for dt in (1e-3, 2.5e-4):
-        spec = get_scenario(scenario).effective({"physics_dt": dt}, "kelly")
+        spec = get_scenario(scenario).effective({"physics_dt": dt, "control_period": 1e-3}, "kelly")
         m = spec.robot.built.plant().model
         for t in tendons:
             assert m.tendon_solref_fri[m.tendon(t).id, 0] == 0.002
