@@ -4,7 +4,7 @@
   Lyapunov rule, on ``rt-equivalent`` from 50 % initial estimates (AID needs an invertible
   Ĥ from the start). *Converged* at the first time after which max_i |θ̂_i − θ_i|/θ_i stays
   below 5 % to the end of the run.
-- T2: along closed-loop runs at 1 ms, d/dt(½ rᵀHr) (finite differences) against
+- T2: along closed-loop runs at the scenario's sampling (0.25 ms), d/dt(½ rᵀHr) (finite differences) against
   −rᵀK_D r − rᵀYp̃ (eq. 4.5.10); reported as the RMS residual relative to the RMS of the
   right-hand side.
 - T9, T10 (along T2's runs): V23 of docs/claims_inventory.md §1.2, "kept at bay": V(t) =
@@ -233,7 +233,7 @@ def t2_study(folder: Path, runner: Runner) -> dict[str, Any]:
     from controllers.diagnostics import T2_CONTROLLERS
 
     out: dict[str, Any] = {}
-    lines = [f"T2: RMS(dW/dt − rhs) / RMS(rhs) along {BASE} (1 ms, 50 % start); "
+    lines = [f"T2: RMS(dW/dt − rhs) / RMS(rhs) along {BASE} (its 0.25 ms, 50 % start); "
              "V23: max V / max(V(0), ½ λ_max(H) (sup|w| / λ_min(K_D))²)"]
     js = _jobs("T2", T2_CONTROLLERS)
     rows = runner(js)
