@@ -4,8 +4,8 @@
   Lyapunov rule, on ``rt-equivalent`` from 50 % initial estimates (AID needs an invertible
   Ĥ from the start). *Converged* at the first time after which max_i |θ̂_i − θ_i|/θ_i stays
   below 5 % to the end of the run.
-- T2: along closed-loop runs at the scenario's sampling (0.25 ms), d/dt(½ rᵀHr) (finite differences) against
-  −rᵀK_D r − rᵀYp̃ (eq. 4.5.10); reported as the RMS residual relative to the RMS of the
+- T2: along closed-loop runs at the scenario's sampling (0.25 ms), d/dt(½ rᵀHr) (finite
+  differences) against −rᵀK_D r − rᵀYp̃ (eq. 4.5.10); reported as the RMS residual relative to the RMS of the
   right-hand side.
 - T9, T10 (along T2's runs): V23 of docs/claims_inventory.md §1.2, "kept at bay": V(t) =
   ½ rᵀHr (S for the integrating laws) never exceeds max(V(0), ½ λ_max(H) (sup|Yp̃| /
