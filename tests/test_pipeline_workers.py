@@ -152,7 +152,17 @@ def test_a_failing_study_stops_the_others(tmp_path, monkeypatch):
         w.submit(abs, 1)
 
 
-def test_ctrl_c_while_studies_run_side_by_side(tmp_path, monkeypatch, capsys):
+@pytest.fixture
+def ctrl_c_raises():
+    """Python's KeyboardInterrupt handler for SIGINT during the test: a pytest started as a
+    background job inherits SIGINT ignored, and Python then installs none (see
+    ``default_sigint`` in tests/conftest.py); without it the signal below would be lost."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_while_studies_run_side_by_side(tmp_path, monkeypatch, capsys, ctrl_c_raises):
     """Ctrl-C (in the main thread, as the signal arrives) while a study and the robustness
     study run in their threads: status 130 at once, the one line, the lock released."""
     import bench.mc.claims.study
