@@ -61,10 +61,19 @@ def _check(scenario: str, controller: str, overs: list[dict[str, Any]],
     ("rt-equivalent", "kelly", [{"duration": 0.3, **KALMAN, "theta0_fraction": f}
                                 for f in (0.6, 1.0)]),
     # friction columns; a constant disturbance (qfrc_applied, part of the state row) in one
-    # (semi-implicit Euler: under RK4 the DC motor's corrected current keeps the MjData loop)
+    # (semi-implicit Euler; the RK4 runs with the corrected current are below)
     ("rt-motor-friction", "kelly", [{"duration": 0.3, **EULER},
                                     {"duration": 0.3, **EULER,
                                      "rt_robot.disturbance": [5.0, 2.0]}]),
+    # RK4 with the DC motor's exactly integrated current, corrected after every physics step
+    # (bench/sim/activation.py): one physics step per sample at the default, eight at 8 ms,
+    # with episodes of different lengths and one that diverges
+    ("rt-motor", "kelly", [{"duration": 0.3, "theta0_fraction": f} for f in (0.6, 1.0)]),
+    ("rt-motor-friction", "slotine_li",
+     [{"duration": d, "control_period": 0.008, "physics_dt": 0.001, "theta0_fraction": f}
+      for d, f in ((0.4, 0.6), (0.3, 1.0))]
+     + [{"duration": 0.4, "control_period": 0.008, "physics_dt": 0.001,
+         "slotine_li.gamma_inv": 1e9}]),
     # encoder noise; episodes of different lengths (the running rows shrink)
     ("rt-equivalent", "kelly", [{"duration": d, **KALMAN, "encoder.noise": 1e-4, "seed": s}
                                 for s, d in ((1, 0.3), (2, 0.2), (3, 0.25))]),
@@ -115,13 +124,10 @@ def test_warnings_and_divergence_as_alone(threads, pools):
 
 def test_what_the_pool_does_not_cover_keeps_the_mjdata_loop():
     """Torque limits (the applied input is read from MuJoCo), the XY-table's computed
-    coordinates, a law reading MuJoCo's q̈, RK4's corrected DC-motor current: ManyLanes, and
-    still the single records."""
+    coordinates, a law reading MuJoCo's q̈: ManyLanes, and still the single records."""
     cases = [("puma-nominal", "slotine_li", {"duration": 0.1, "puma560.torque_limits": 20.0}),
              ("xy-exp-rigid-diagonal", "slotine_li", {"duration": 0.1}),
-             ("rt-equivalent", "aid", {"duration": 0.1}),
-             # RK4 with the DC motor's exactly integrated current (bench/sim/activation.py)
-             ("rt-motor", "kelly", {"duration": 0.1})]
+             ("rt-equivalent", "aid", {"duration": 0.1})]
     for sc, c, o in cases:
         setups = [episode_setup(_cfg(sc, c, o), c) for _ in range(2)]
         lanes = pooled_lanes(setups, [], 2)
@@ -129,7 +135,14 @@ def test_what_the_pool_does_not_cover_keeps_the_mjdata_loop():
         assert pooled.why_not_pooled(lanes) is not None
     _check("puma-nominal", "slotine_li", [cases[0][2], {**cases[0][2], "theta0_fraction": 0.8}],
            2)
-    _check("rt-motor", "kelly", [cases[3][2], {**cases[3][2], "theta0_fraction": 0.8}], 2)
+
+
+def test_rk4_and_semi_implicit_motors_in_one_batch_keep_the_mjdata_loop(pools):
+    """Episodes whose models disagree on the RK4 activation correction (one RK4, one Euler)
+    cannot share the batch's stepping; they keep the MjData loop and their single records."""
+    o = {"duration": 0.1}
+    setups = [episode_setup(_cfg("rt-motor", "kelly", c), "kelly") for c in (o, {**o, **EULER})]
+    assert type(pooled_lanes(setups, [], 2)) is ManyLanes
 
 
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])

@@ -30,11 +30,15 @@ way, so that it raises the ``mujoco.FatalError`` the single loop raises.
 Where it applies (:func:`why_not_pooled`): every plant direct (``q = qpos[i]``, ``ctrl = u``,
 MuJoCo's q̈ not read), stepped by plain ``mj_step`` (no force law of its own, no model update
 between periods, no applied-input read), its encoders measuring ``q``; otherwise the batch
-keeps :class:`~bench.sim.lanes.ManyLanes`.
+keeps :class:`~bench.sim.lanes.ManyLanes`. Under RK4 with exactly integrated activations (the
+DC motor's current, :mod:`bench.sim.activation`) the batch steps one physics step per call
+and rescales the activation increments of the running rows after each, as the single loop
+does after each ``mj_step``; the batch's models must then agree on which activations.
 """
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Sequence
 
 import mujoco
@@ -68,8 +72,6 @@ def why_not_pooled(lanes: ManyLanes) -> str | None:
         p = s.plant
         if type(p).physics is not Plant.physics or p.has_update or p.reads_applied:
             return f"{p.robot}: a physics step of its own"
-        if rk4_scale(p.model) is not None:  # Plant.physics corrects each RK4 step
-            return f"{p.robot}: RK4 with an exactly integrated activation (bench/sim/activation.py)"
         if p.model.nu != p.n:
             return f"{p.robot}: ctrl is not the controller's input"
         if s.sensing is not None and not _reads_q(p):
@@ -92,12 +94,30 @@ def pooled_lanes(setups: Sequence[Setup], warned: list[str], threads: int | None
     if threads is None or why_not_pooled(lanes) is not None:
         return lanes
     models = [s.plant.model for s in setups]
+    scale = _stacked_scale(models)
+    if scale is False:
+        return lanes
     pool = mujoco.batch.Batch(models[0], len(models), nthread=threads)
     try:  # refuses models whose MjData layout differs (a payload's extra body)
         pool.set_models(models[0] if all(m is models[0] for m in models) else models)
     except (mujoco.FatalError, ValueError):
         return lanes
-    return PooledLanes.over(lanes, pool)
+    return PooledLanes.over(lanes, pool, scale)
+
+
+def _stacked_scale(models: list[mujoco.MjModel]) -> tuple[Array, Array] | bool | None:
+    """The RK4 activation correction of the batch (:func:`bench.sim.activation.rk4_scale`)
+    stacked over its models: ``(act indices, (B, k) factors)``; ``None`` when no model needs
+    one; ``False`` when the models disagree on which activations (the MjData loop then)."""
+    scales = [rk4_scale(m) for m in models]
+    if all(sc is None for sc in scales):
+        return None
+    if any(sc is None for sc in scales):
+        return False
+    adr = scales[0][0]  # type: ignore[index]
+    if any(not np.array_equal(sc[0], adr) for sc in scales):  # type: ignore[index]
+        return False
+    return adr, np.stack([sc[1] for sc in scales])  # type: ignore[index]
 
 
 class PooledLanes(ManyLanes):
@@ -111,14 +131,17 @@ class PooledLanes(ManyLanes):
     ids: Array | None = None
 
     @classmethod
-    def over(cls, lanes: ManyLanes, pool: mujoco.batch.Batch) -> PooledLanes:
+    def over(cls, lanes: ManyLanes, pool: mujoco.batch.Batch,
+             scale: tuple[Array, Array] | None = None) -> PooledLanes:
         """The lanes of ``lanes`` (their records, references and ``MjData``, taken over) on
-        ``pool``, a batch of ``len(lanes.setups)`` simulations on the episodes' models."""
+        ``pool``, a batch of ``len(lanes.setups)`` simulations on the episodes' models;
+        ``scale``: their stacked RK4 activation correction (:func:`_stacked_scale`)."""
         run = cls.__new__(cls)
         run.__dict__.update(lanes.__dict__)
         run.pool = pool
         run.models = [s.plant.model for s in lanes.setups]
         run.substeps = lanes.setups[0].substeps
+        run.scale = scale
         return run
 
     def start(self) -> list[Array]:
@@ -132,6 +155,7 @@ class PooledLanes(ManyLanes):
         self._counts = pool.warning[..., 1]  # (B, mjNWARNING): each kind's count
         self._qpos, self._qvel = pool.bind("qpos"), pool.bind("qvel")
         self._ctrl = pool.bind("ctrl")
+        self._activation = pool.bind("act") if self.scale is not None else None
         return x0
 
     def _bind(self) -> None:
@@ -164,14 +188,16 @@ class PooledLanes(ManyLanes):
         n0 = len(warned)
         np.copyto(self._prev, self._state)
         failed: list[int] = []
-        try:
-            if self.pool.nthread > 1:  # its workers' messages (bench.sim.divergence)
-                with batch_stepping(warned):
+        stepping = batch_stepping(warned) if self.pool.nthread > 1 \
+            else contextlib.nullcontext()  # its workers' messages (bench.sim.divergence)
+        with stepping:
+            if self.scale is None:
+                try:
                     self.pool.step(ids, nstep=self.substeps)
+                except mujoco.batch.SimulationError as exc:  # the others ran to completion
+                    failed = [int(b) for b in exc.ids]
             else:
-                self.pool.step(ids, nstep=self.substeps)
-        except mujoco.batch.SimulationError as exc:  # the others ran to completion
-            failed = [int(b) for b in exc.ids]
+                failed = self._corrected_steps(ids)
         if len(warned) != n0:
             del warned[n0:]
             counts = self._counts[self.act]
@@ -188,6 +214,32 @@ class PooledLanes(ManyLanes):
             if len(warned) != n1:
                 self._warned_by(j, n1)
 
+    def _corrected_steps(self, ids: Array | None) -> list[int]:
+        """Step 6 under RK4 with exactly integrated activations: ``substeps`` calls of one
+        ``Batch.step`` each, after each the running rows' activation increments rescaled as
+        :class:`bench.sim.activation.CorrectedSteps` does for one episode (the same
+        elementwise arithmetic, so the same bits); the episodes whose step failed, which
+        kept their state and take no further step."""
+        adr, fac = self.scale  # type: ignore[misc]
+        act = self._activation
+        run = np.arange(len(self.setups)) if ids is None else np.asarray(ids, dtype=np.intp)
+        failed: list[int] = []
+        for _ in range(self.substeps):
+            if run.size == 0:
+                break
+            cell = np.ix_(run, adr)
+            a0 = act[cell]  # type: ignore[index]
+            try:
+                self.pool.step(run, nstep=1)
+            except mujoco.batch.SimulationError as exc:  # the others ran to completion
+                bad = [int(b) for b in exc.ids]
+                failed += bad
+                ok = ~np.isin(run, bad)
+                run, a0 = run[ok], a0[ok]
+                cell = np.ix_(run, adr)
+            act[cell] = a0 + (act[cell] - a0) * fac[run]  # type: ignore[index]
+        return failed
+
     def _replay(self, b: int, j: int | None = None) -> None:
         """Step episode ``b`` (running episode ``j``) alone in its own ``MjData`` from its
         state before the step; its messages go to it, its state back to its row."""
@@ -196,7 +248,7 @@ class PooledLanes(ManyLanes):
         for w in d.warning:
             w.number, w.lastinfo = 0, 0
         n0 = len(self.warned)
-        mujoco.mj_step(m, d, self.substeps)
+        self.setups[b].plant.physics(d, self.substeps)()  # the corrected steps where needed
         mujoco.mj_getState(m, d, self._state[b], _STATE)
         if j is not None and len(self.warned) != n0:
             self._warned_by(j, n0)
