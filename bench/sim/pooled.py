@@ -44,6 +44,7 @@ from collections.abc import Sequence
 import mujoco
 import mujoco.batch
 import numpy as np
+from numpy.typing import NDArray
 
 from bench.errors import OutOfRangeError
 from bench.sim.activation import rk4_scale
@@ -94,8 +95,8 @@ def pooled_lanes(setups: Sequence[Setup], warned: list[str], threads: int | None
     if threads is None or why_not_pooled(lanes) is not None:
         return lanes
     models = [s.plant.model for s in setups]
-    scale = _stacked_scale(models)
-    if scale is False:
+    agree, scale = _stacked_scale(models)
+    if not agree:
         return lanes
     pool = mujoco.batch.Batch(models[0], len(models), nthread=threads)
     try:  # refuses models whose MjData layout differs (a payload's extra body)
@@ -105,19 +106,22 @@ def pooled_lanes(setups: Sequence[Setup], warned: list[str], threads: int | None
     return PooledLanes.over(lanes, pool, scale)
 
 
-def _stacked_scale(models: list[mujoco.MjModel]) -> tuple[Array, Array] | bool | None:
+#: the batch's RK4 activation correction: act indices, and factors per episode ``(B, k)``
+Scale = tuple[NDArray[np.intp], Array]
+
+
+def _stacked_scale(models: list[mujoco.MjModel]) -> tuple[bool, Scale | None]:
     """The RK4 activation correction of the batch (:func:`bench.sim.activation.rk4_scale`)
-    stacked over its models: ``(act indices, (B, k) factors)``; ``None`` when no model needs
-    one; ``False`` when the models disagree on which activations (the MjData loop then)."""
+    stacked over its models: ``(True, None)`` when no model needs one, ``(True, (act
+    indices, (B, k) factors))`` when all need it for the same activations, ``(False, None)``
+    when they disagree (the batch then keeps the MjData loop)."""
     scales = [rk4_scale(m) for m in models]
     if all(sc is None for sc in scales):
-        return None
-    if any(sc is None for sc in scales):
-        return False
-    adr = scales[0][0]  # type: ignore[index]
-    if any(not np.array_equal(sc[0], adr) for sc in scales):  # type: ignore[index]
-        return False
-    return adr, np.stack([sc[1] for sc in scales])  # type: ignore[index]
+        return True, None
+    got = [sc for sc in scales if sc is not None]
+    if len(got) < len(scales) or any(not np.array_equal(sc[0], got[0][0]) for sc in got):
+        return False, None
+    return True, (got[0][0], np.stack([sc[1] for sc in got]))
 
 
 class PooledLanes(ManyLanes):
@@ -128,11 +132,12 @@ class PooledLanes(ManyLanes):
     pool: mujoco.batch.Batch
     models: list[mujoco.MjModel]
     substeps: int
+    scale: Scale | None = None
     ids: Array | None = None
 
     @classmethod
     def over(cls, lanes: ManyLanes, pool: mujoco.batch.Batch,
-             scale: tuple[Array, Array] | None = None) -> PooledLanes:
+             scale: Scale | None = None) -> PooledLanes:
         """The lanes of ``lanes`` (their records, references and ``MjData``, taken over) on
         ``pool``, a batch of ``len(lanes.setups)`` simulations on the episodes' models;
         ``scale``: their stacked RK4 activation correction (:func:`_stacked_scale`)."""
@@ -220,7 +225,8 @@ class PooledLanes(ManyLanes):
         :class:`bench.sim.activation.CorrectedSteps` does for one episode (the same
         elementwise arithmetic, so the same bits); the episodes whose step failed, which
         kept their state and take no further step."""
-        adr, fac = self.scale  # type: ignore[misc]
+        assert self.scale is not None and self._activation is not None
+        adr, fac = self.scale
         act = self._activation
         run = np.arange(len(self.setups)) if ids is None else np.asarray(ids, dtype=np.intp)
         failed: list[int] = []
@@ -228,7 +234,7 @@ class PooledLanes(ManyLanes):
             if run.size == 0:
                 break
             cell = np.ix_(run, adr)
-            a0 = act[cell]  # type: ignore[index]
+            a0 = act[cell]
             try:
                 self.pool.step(run, nstep=1)
             except mujoco.batch.SimulationError as exc:  # the others ran to completion
@@ -237,7 +243,7 @@ class PooledLanes(ManyLanes):
                 ok = ~np.isin(run, bad)
                 run, a0 = run[ok], a0[ok]
                 cell = np.ix_(run, adr)
-            act[cell] = a0 + (act[cell] - a0) * fac[run]  # type: ignore[index]
+            act[cell] = a0 + (act[cell] - a0) * fac[run]
         return failed
 
     def _replay(self, b: int, j: int | None = None) -> None:
