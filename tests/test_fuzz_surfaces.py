@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from tests.test_fuzz import CI, EXAMPLES, Result, call
@@ -250,6 +250,8 @@ def tuning_databases(draw: Any) -> tuple[str, bytes, int]:
 
 @settings(max_examples=min(EXAMPLES, 60), **SETTINGS)
 @given(damage=tuning_databases())
+# found by `make fuzz`: a byte in the freelist pointer, which quick_check reports on two lines
+@example(damage=("overwrite", b"\x01", 32))
 def test_fuzz_tuning_databases_are_checked_in_one_line(damage: tuple[str, bytes, int],
                                                        tmp_path_factory: Any) -> None:
     """``check_database`` of a damaged file: accepted (then it is whole SQLite) or one

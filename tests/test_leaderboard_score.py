@@ -103,3 +103,24 @@ def test_unpaired_episodes_and_missing_reference_are_refused() -> None:
 def test_scores_are_deterministic() -> None:
     rows = _rows("a", REFERENCE, [1.0, 2.0, 4.0, 3.0]) + _rows("a", "law", [1.5, 1.0, 2.0, 5.0])
     assert scores(rows, seed=3) == scores(rows, seed=3)
+
+
+def test_one_episode_per_cell_has_a_score_and_no_ci(tmp_path) -> None:
+    """N = 1: the score is the single ratio, and no CI (resampling one value is no confidence;
+    it used to come out a zero-width interval a rounding off the score, which the figure
+    refused: ``'xerr' must not contain negative values``)."""
+    from bench.leaderboard.figure import score_figure
+
+    rows = (_rows("a", REFERENCE, [2.0]) + _rows("a", "law", [3.0])
+            + _rows("b", REFERENCE, [1.0]) + _rows("b", "law", [0.7]))
+    by = {s["controller"]: s for s in scores(rows, n_resamples=100)}
+    assert by["law"]["score"] == pytest.approx(math.sqrt(1.5 * 0.7))
+    assert by["law"]["ci_low"] is None and by["law"]["ci_high"] is None
+    # an interval that does not contain its estimate (a percentile bootstrap's can) is drawn too
+    res = {"scores": [{**by["law"], "policy": "default"},
+                      {**by[REFERENCE], "policy": "default", "ci_low": 1.01, "ci_high": 1.2}],
+           "policies_built": ["default"], "metric": "rms", "reference": REFERENCE}
+    for s in res["scores"]:
+        s.setdefault("n_diverged", 0), s.setdefault("n_saturated", 0), s.setdefault("n_missing", 0)
+    out = score_figure(res, tmp_path / "scores.png")
+    assert out.stat().st_size > 1000

@@ -1,5 +1,7 @@
 """The leaderboard's figure: every law's score with its 95 % CI, one marker per gain policy.
 
+A law whose score has no CI (one episode per cell) is drawn without one.
+
 Laws are sorted by their default-policy rank (best at the top); the reference's score is 1 by
 definition (the dashed line); a law without a score (every cell flagged) is left out and its
 name says so. Log axis: the score is a geometric mean of ratios.
@@ -26,16 +28,21 @@ def score_figure(res: dict[str, Any], path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6.5, 0.32 * len(order) + 1.2))
     for pol in res.get("policies_built", ["default"]):
         marker, dy = STYLE.get(pol, ("^", 0.0))
-        ys, xs, lo, hi = [], [], [], []
+        ys, xs, cys, lo, hi = [], [], [], [], []
         for k, law in enumerate(order):
             s = by.get((pol, law))
             if s is None or s["score"] is None:
                 continue
             ys.append(k + dy)
             xs.append(s["score"])
-            lo.append(s["score"] - (s["ci_low"] if s["ci_low"] is not None else s["score"]))
-            hi.append((s["ci_high"] if s["ci_high"] is not None else s["score"]) - s["score"])
-        ax.errorbar(xs, ys, xerr=[lo, hi], fmt=marker, capsize=2, label=pol)
+            if s["ci_low"] is not None and s["ci_high"] is not None:
+                cys.append(k + dy)
+                lo.append(s["ci_low"])
+                hi.append(s["ci_high"])
+        # the interval as its own segment: a percentile bootstrap interval need not contain
+        # the estimate (nor, to the last bit, a zero-width one)
+        (line,) = ax.plot(xs, ys, marker, linestyle="none", label=pol)
+        ax.hlines(cys, lo, hi, colors=line.get_color(), lw=1.2)
     labels = []
     for law in order:
         s = by[("default", law)]

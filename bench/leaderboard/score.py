@@ -167,11 +167,14 @@ def scores(rows: Sequence[dict[str, Any]], reference: str = REFERENCE, *, seed: 
 def _score(pairs: list[list[tuple[np.ndarray, np.ndarray]]], rng: np.random.Generator,
            n_resamples: int, confidence: float) -> tuple[float | None, float | None, float | None]:
     """The score of the module docstring and its paired percentile bootstrap CI; ``pairs``
-    per cell, per coordinate (the law's values, the reference's)."""
+    per cell, per coordinate (the law's values, the reference's). With one episode per cell
+    the CI is ``None``: resampling one value gives a zero-width interval, not a confidence."""
     if not pairs:
         return None, None, None
     s = math.exp(float(np.mean([np.mean([math.log(np.median(a) / np.median(b))
                                          for a, b in cell]) for cell in pairs])))
+    if min(len(cell[0][0]) for cell in pairs) < 2:  # one episode: no resampling to do
+        return s, None, None
     logs = np.zeros(n_resamples)
     for cell in pairs:
         idx = rng.integers(0, len(cell[0][0]), size=(n_resamples, len(cell[0][0])))

@@ -41,6 +41,8 @@ _OPTUNA_TABLES = frozenset({"studies", "version_info", "trials", "alembic_versio
 def _refuse(path: Path, why: str, fix: str = "delete it to start the study anew "
                                                  "(its trials are lost), or use another --out"
             ) -> ResultsError:
+    # SQLite's own texts (quick_check's report) may run over several lines: the error is one
+    why = " ".join(why.split())
     return ResultsError(f"tuning database {path}: {why}; {fix}")
 
 
