@@ -52,6 +52,7 @@ def test_csv_columns_in_any_order(tmp_path: Path) -> None:
     ("t,q1,dq1,tau1\n0,1,1,1\n0.1,x,1,1\n0.2,1,1,1\n", "not a number"),
     ("t,q1,dq1,tau1\n0,1,1,1\n", "at least 3 samples"),
     ("t,a,b\n0,1,1\n1,1,1\n2,1,1\n", "no joint columns"),
+    ("t,q1,dq1,tau1\n\n", "a header and no samples"),
 ])
 def test_bad_csv_one_line(tmp_path: Path, text: str, needle: str) -> None:
     p = tmp_path / "bad.csv"
@@ -59,6 +60,14 @@ def test_bad_csv_one_line(tmp_path: Path, text: str, needle: str) -> None:
     with pytest.raises(LogError) as exc:
         read_csv(p)
     assert needle in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_binary_file_named_csv_is_one_line(tmp_path: Path) -> None:
+    p = tmp_path / "log.csv"
+    p.write_bytes(b"\x00\xff\xfe" * 100)
+    with pytest.raises(LogError, match=r"not a text CSV file \(byte 1 is not UTF-8\)") as exc:
+        read_csv(p)
+    assert "\n" not in str(exc.value)
 
 
 def test_wrong_joint_count_and_suffix(tmp_path: Path) -> None:

@@ -114,8 +114,13 @@ def read_csv(path: str | Path) -> Log:
             another of them has), gaps in the joint numbers, or the checks of :class:`Log`.
     """
     p = Path(path)
-    with p.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
+    try:
+        with p.open(newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except UnicodeDecodeError as exc:
+        raise LogError(f"{p}: not a text CSV file (byte {exc.start} is not UTF-8)") from None
+    except csv.Error as exc:
+        raise LogError(f"{p}: not a CSV file ({exc})") from None
     if not rows:
         raise LogError(f"{p}: empty file (expected a header t, q1..qn, dq1..dqn, tau1..taun)")
     header = [h.strip() for h in rows[0]]
@@ -135,6 +140,8 @@ def read_csv(path: str | Path) -> Log:
             raise LogError(f"{p}: missing column(s) {', '.join(missing)} (the log has joints "
                            f"1..{n})")
     body = [r for r in rows[1:] if r and any(x.strip() for x in r)]
+    if not body:
+        raise LogError(f"{p}: a header and no samples")
     try:
         data = np.array([[float(x) for x in r] for r in body], dtype=float)
     except ValueError as exc:
