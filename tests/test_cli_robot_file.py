@@ -42,6 +42,26 @@ def test_a_user_file_runs_with_no_code(capsys):
     assert r["engine_warnings"] == []  # the record of what the engines said loading it
 
 
+def test_a_dropped_collision_mesh_is_in_the_runs_record(tmp_path, capsys):
+    """A URDF whose collision mesh is not found runs without it; the one stderr line and the
+    run's JSON (``model_notes``) both say so."""
+    urdf = tmp_path / "onelink.urdf"
+    urdf.write_text(
+        '<robot name="r"><link name="base"/><link name="l1"><collision><geometry>'
+        '<mesh filename="package://no_such_pkg/meshes/x.stl"/></geometry></collision>'
+        '<inertial><mass value="1"/><origin xyz="0.1 0 0"/><inertia ixx="0.01" iyy="0.01" '
+        'izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link><joint name="j1" '
+        'type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>')
+    rc, out, err = _run(["run", "--robot-file", str(urdf), "--controller", "slotine_li",
+                         "--set", "duration=0.5", "--json"], capsys)
+    r = json.loads(out)
+    assert rc == 0 and len(r["model_notes"]) == 1
+    assert "collision mesh(es) not found" in r["model_notes"][0]
+    assert "package://no_such_pkg/meshes/x.stl" in r["model_notes"][0]
+    assert r["model_notes"][0] in err
+
+
 def test_the_same_file_from_a_config_file(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text(f'robot_file = "{ARMS / "arm3.xml"}"\nduration = 1.5\n')

@@ -46,10 +46,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     ep = run_episode(cfg, args.controller)
     met = compute(ep, sc.name)
     out = met.to_dict()
-    from bench.cli.robot_file import ENGINE_LOG
+    from bench.cli.robot_file import ENGINE_LOG, MODEL_NOTES
 
     if sc.name in ENGINE_LOG:  # a model file's run: what the engines said loading it
         out["engine_warnings"] = list(ENGINE_LOG[sc.name])
+    if sc.name in MODEL_NOTES:  # and what its preparation changed (a dropped mesh, ...)
+        out["model_notes"] = list(MODEL_NOTES[sc.name])
     if save is not None:
         save_episode(save, ep)
         out["saved"] = str(save)

@@ -11,7 +11,8 @@ In a ``--config`` file the path is the top-level key ``robot_file``. Every comma
 scenario takes the file in its place (``run``, ``config``, ``tune``, ``video``, ``mc``,
 ``suite``: :func:`apply_robot_file`). A URDF runs as its makers ship it (:mod:`bench.robots.arm.urdf`:
 ``package://`` meshes through ``--package-path``, ``ROS_PACKAGE_PATH`` and installed
-description packages; what the preparation changed is one line each on stderr). What the
+description packages; what the preparation changed is one line each on stderr, and in
+``run --json`` as ``model_notes``: :data:`MODEL_NOTES`). What the
 engines print while loading it (MuJoCo's compiler warnings, Pinocchio's messages) is kept for
 the run's record (:data:`ENGINE_LOG`, ``run --json``: ``engine_warnings``), with one line on
 stderr saying how much there was.
@@ -34,6 +35,10 @@ from bench.paths import input_file
 #: the engines' output while each model file's robot was loaded, by its scenario
 #: (:mod:`bench.cli.engine_log`; ``run --json`` carries it as ``engine_warnings``)
 ENGINE_LOG: dict[str, list[str]] = {}
+#: what the preparation of each model file changed (a dropped collision mesh, a merged
+#: inertia, locked joints: :attr:`~bench.robots.arm.urdf.PreparedURDF.notes`), by its scenario;
+#: ``run --json`` carries it as ``model_notes``
+MODEL_NOTES: dict[str, list[str]] = {}
 
 
 def robot_name(path: Path) -> str:
@@ -80,7 +85,8 @@ def scenario_for_file(path: str | Path, package_path: Iterable[str] = (),
         with engine_output(engine):  # the engines' own prints: the run's record, not here
             prep = arm_robot(name, p).prepared()
         ENGINE_LOG[sc] = engine
-        for note in prep.notes if prep is not None else ():
+        MODEL_NOTES[sc] = list(prep.notes) if prep is not None else []
+        for note in MODEL_NOTES[sc]:
             print(note, file=sys.stderr)
         if engine:
             print(engine_note(p.name, engine), file=sys.stderr)
