@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from bench.cli.main import main
 
 
@@ -99,3 +101,14 @@ def test_mc_metrics_from_the_config_table(tmp_path, capsys):
     assert main(["mc", "--config", str(cfg)]) == 2
     err = capsys.readouterr().err.strip()
     assert "[mc] metrics" in err and "a list of metric names" in err and "\n" not in err
+
+
+def test_a_study_file_runs_one_episode_with_run(tmp_path, capsys):
+    """A study's file holds its run keys beside the [mc] table: ``run --config`` reads the
+    run keys and leaves the table to ``mc`` (it used to refuse 'mc.episodes' as a run key)."""
+    cfg = tmp_path / "study.toml"
+    cfg.write_text('duration = 0.3\n[mc]\nscenario = "rt-equivalent-8ms"\nepisodes = 2\n')
+    assert main(["run", "rt-equivalent-8ms", "--controller", "kelly", "--config", str(cfg),
+                 "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["ran_s"] == pytest.approx(0.3, abs=0.01) and not r["diverged"]

@@ -52,7 +52,9 @@ def override_layers(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str,
     if config is not None:
         path = input_file(config, "--config")
         try:
-            cfg.update(load_toml(path, ignore=("robot_file",)))
+            # robot_file is read by apply_robot_file; the [mc] table is the mc command's (one
+            # file may hold a study and its run keys: run --config then runs one episode of it)
+            cfg.update(load_toml(path, ignore=("robot_file", "mc")))
         except UnicodeDecodeError:
             raise ConfigError(f"--config: {path} is not UTF-8 text (TOML)") from None
         except tomllib.TOMLDecodeError as exc:
