@@ -163,6 +163,11 @@ def test_mc_takes_the_folder_lock(capsys, tmp_path):
      "kelly.lambda: the same key as perturbation lambda"),
     (["kelly.lambda=uniform:0.1", "lambda=abs-uniform:1:2"],
      "lambda: the same key as perturbation kelly.lambda"),
+    # a key of the runs whose stated support leaves its range: refused before any episode,
+    # as a range (not as "not a key"), at the end it reaches
+    (["theta0_fraction=abs-uniform:20:30"], r"draws values the key refuses \(theta0_fraction=25"),
+    (["theta0_fraction=abs-uniform:5:15"], r"reaches 15.0, which the key refuses"),
+    (["plant.mass=choice:[1, -1]"], r"reaches -1, which the key refuses"),
 ])
 def test_perturbations_that_cannot_act_are_refused(pert, expect):
     from bench.mc.study import episode_specs

@@ -148,7 +148,8 @@ def check(specs: list[Perturbation], scenario: Scenario, controllers: list[str],
         ConfigError: a key no controller's run accepts (the resolver's refusal), a relative
             distribution of a key without a numeric nominal value or whose nominal value
             is 0 (every draw would be 0), a key given twice (or as an alias and its full
-            name, ``lambda`` and ``kelly.lambda``).
+            name, ``lambda`` and ``kelly.lambda``), an absolute distribution (``abs-uniform``,
+            ``choice``) that reaches a value the key refuses.
     """
     seen: set[str] = set()
     names: dict[str, str] = {}  # resolved name -> the spec's key (an alias and its full name)
@@ -188,9 +189,28 @@ def check(specs: list[Perturbation], scenario: Scenario, controllers: list[str],
             if canonical(p.key, cfg) is not None:
                 readers[p.key].append(c)
         if not readers[p.key]:
+            if found and errors:  # the key is the runs', the probe value is not allowed
+                raise ConfigError(f"perturbation {p.key}: {p.text!r} draws values the key "
+                                  f"refuses ({errors[0]})")
             raise ConfigError(f"perturbation {p.key}: not a key of this study's runs "
                               f"({'; '.join(str(e) for e in errors) or 'not read'})")
+        for v in _bounds(p):  # an absolute support reaching out of the key's range
+            try:
+                scenario.effective({**base, p.key: v}, readers[p.key][0])
+            except AdaptiveBenchError as e:
+                raise ConfigError(f"perturbation {p.key}: {p.text!r} reaches {v!r}, which the "
+                                  f"key refuses ({e})") from None
     return readers
+
+
+def _bounds(p: Perturbation) -> tuple[Any, ...]:
+    """The values an absolute distribution reaches at its ends: LO and HI of abs-uniform,
+    every value of choice; none for the relative ones (their draws are checked one by one)."""
+    if p.kind == "abs-uniform":
+        return tuple(p.args)
+    if p.kind == "choice":
+        return tuple(p.args)
+    return ()
 
 
 def _all_zero(v: Any) -> bool:
