@@ -230,10 +230,10 @@ class PooledLanes(ManyLanes):
         act = self._activation
         run = np.arange(len(self.setups)) if ids is None else np.asarray(ids, dtype=np.intp)
         failed: list[int] = []
+        cell, f = np.ix_(run, adr), fac[run]  # the running rows change only on a failure
         for _ in range(self.substeps):
             if run.size == 0:
                 break
-            cell = np.ix_(run, adr)
             a0 = act[cell]
             try:
                 self.pool.step(run, nstep=1)
@@ -241,9 +241,9 @@ class PooledLanes(ManyLanes):
                 bad = [int(b) for b in exc.ids]
                 failed += bad
                 ok = ~np.isin(run, bad)
-                run, a0 = run[ok], a0[ok]
+                run, a0, f = run[ok], a0[ok], f[ok]
                 cell = np.ix_(run, adr)
-            act[cell] = a0 + (act[cell] - a0) * fac[run]
+            act[cell] = a0 + (act[cell] - a0) * f
         return failed
 
     def _replay(self, b: int, j: int | None = None) -> None:
